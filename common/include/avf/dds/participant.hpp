@@ -1,0 +1,143 @@
+// DDS participant, typed writers and readers.
+//
+// QoS comes from the XML profiles file by profile name (configs/qos/avf_qos.xml);
+// entities are created once at configure time and deleted by destructors; a failure
+// to create one throws DdsError (STYLE: constructors fail loudly).
+#pragma once
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+#include "avf/dds/types.hpp"
+
+namespace avf::dds {
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ParticipantOptions {
+  int domain_id = 0;
+  std::string name;                           // participant name: the service name
+  std::filesystem::path profiles_file;        // empty: FASTDDS_DEFAULT_PROFILES_FILE / built-in
+  std::string participant_profile = "avf_participant";
+};
+
+class Participant {
+ public:
+  explicit Participant(const ParticipantOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  eprosima::fastdds::dds::DomainParticipant& raw() { return *participant_; }
+  int domain_id() const { return domain_id_; }
+
+  // The topic `info`, created on first use with `type` registered under info.type.
+  eprosima::fastdds::dds::Topic& topic(const topics::TopicInfo& info,
+                                       eprosima::fastdds::dds::TopicDataType* type);
+  eprosima::fastdds::dds::Publisher& publisher() { return *publisher_; }
+  eprosima::fastdds::dds::Subscriber& subscriber() { return *subscriber_; }
+
+ private:
+  std::mutex mutex_;
+  int domain_id_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*, std::less<>> topics_;
+};
+
+// Loads the XML profiles once per process (before any default QoS is read).
+void load_profiles(const std::filesystem::path& file);
+
+namespace detail {
+eprosima::fastdds::dds::DataWriter* make_writer(Participant& p, const topics::TopicInfo& info,
+                                                eprosima::fastdds::dds::TopicDataType* type);
+eprosima::fastdds::dds::DataReader* make_reader(Participant& p, const topics::TopicInfo& info,
+                                                eprosima::fastdds::dds::TopicDataType* type,
+                                                eprosima::fastdds::dds::DataReaderListener* l);
+}  // namespace detail
+
+// A typed writer on the topic bound to T (types.hpp), with the topic's QoS profile.
+template <class T>
+class Writer {
+ public:
+  explicit Writer(Participant& p)
+      : participant_(p),
+        writer_(detail::make_writer(p, TopicOf<T>::info, new typename TopicOf<T>::pubsub())) {}
+  ~Writer() { participant_.publisher().delete_datawriter(writer_); }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  // Never allocates for bounded types; returns false if the middleware refused.
+  bool write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
+  std::size_t matched_readers() const {
+    eprosima::fastdds::dds::PublicationMatchedStatus status;
+    writer_->get_publication_matched_status(status);
+    return static_cast<std::size_t>(status.current_count);
+  }
+  eprosima::fastdds::dds::DataWriter& raw() { return *writer_; }
+
+ private:
+  Participant& participant_;
+  eprosima::fastdds::dds::DataWriter* writer_;
+};
+
+// A typed reader: `on_sample` runs in the middleware's listener thread for every valid
+// sample, with a reference to a sample buffer owned by the reader (copy what you keep).
+template <class T>
+class Reader : private eprosima::fastdds::dds::DataReaderListener {
+ public:
+  using Callback = std::function<void(const T&, const eprosima::fastdds::dds::SampleInfo&)>;
+
+  Reader(Participant& p, Callback on_sample)
+      : participant_(p), on_sample_(std::move(on_sample)) {
+    reader_ = detail::make_reader(p, TopicOf<T>::info, new typename TopicOf<T>::pubsub(), this);
+  }
+  ~Reader() {
+    reader_->set_listener(nullptr);
+    participant_.subscriber().delete_datareader(reader_);
+  }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  std::uint64_t received() const { return received_.load(std::memory_order_relaxed); }
+  eprosima::fastdds::dds::DataReader& raw() { return *reader_; }
+
+ private:
+  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      received_.fetch_add(1, std::memory_order_relaxed);
+      on_sample_(sample_, info);
+    }
+  }
+
+  Participant& participant_;
+  Callback on_sample_;
+  T sample_;  // constructed once: a generated type's constructor is not free
+  std::atomic<std::uint64_t> received_{0};
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+};
+
+}  // namespace avf::dds

@@ -1,0 +1,121 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  QoS profiles of the adaptive virtual fixture system: the four classes of
+  ARCHITECTURE.md (control, stream, latched, telemetry), each as a data_writer and a
+  data_reader profile of the same name, plus the participant profile.
+  Selected by name in code (common/include/avf/topics.hpp); the file is found through
+  FASTDDS_DEFAULT_PROFILES_FILE (set by the supervisor and the systemd units) or the
+  dds.profiles_file configuration key. docs/topics.md explains every choice.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <participant profile_name="avf_participant" is_default_profile="true">
+      <rtps>
+        <name>avf</name>
+        <builtin>
+          <discovery_config>
+            <!-- A killed process is forgotten within 3 s, so its restart is clean. -->
+            <leaseDuration><sec>3</sec><nanosec>0</nanosec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec><nanosec>0</nanosec></leaseAnnouncement>
+            <initialAnnouncements><count>5</count><period><sec>0</sec><nanosec>100000000</nanosec></period></initialAnnouncements>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- control: RobotState, FixtureCommand, HandWrench at 1 kHz. Only the newest
+         sample matters; a lost one is replaced a millisecond later, so no
+         retransmission. Same-host traffic goes over data sharing / shared memory. -->
+    <data_writer profile_name="control">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="control">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- stream: EMG frames, activation, pedal, console commands. Every sample counts
+         (the moving average and the clutch need them all): reliable, about a second
+         of history at 200 Hz. -->
+    <data_writer profile_name="stream">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>1000000</nanosec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="stream">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- latched: Path, Calibration, FixtureParameters, SessionState. A process that
+         starts or restarts later receives the current value at once. The path can be
+         megabytes: published asynchronously so fragmentation never blocks a writer. -->
+    <data_writer profile_name="latched">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="latched">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- telemetry: FixtureState, heartbeats, diagnostics, device status. The control
+         loop never blocks on it (keep-last, so write() never waits for readers);
+         reliable with two seconds of history at 1 kHz so the logger loses no sample
+         under normal load. -->
+    <data_writer profile_name="telemetry">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>2000</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>0</nanosec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="telemetry">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>2000</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+  </profiles>
+</dds>

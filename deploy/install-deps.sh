@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Installs every build and test dependency of the project from Debian's packages.
+# Idempotent: packages already present are skipped, so a second run costs seconds.
+# Why each package is here: docs/dependencies.md.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config git
+  # DDS middleware and its IDL compiler (Fast DDS 2.9 from Debian)
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  # math, robot model, logging, configuration
+  libeigen3-dev liborocos-kdl-dev liburdfdom-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
+  # systemd notification (watchdog) and unit verification
+  libsystemd-dev systemd
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # experiment database
+  libsqlite3-dev sqlite3
+  # second DDS vendor for the cross-vendor subscriber test
+  cyclonedds-dev cyclonedds-tools
+  # process tools used by the supervisor and the tests
+  procps psmisc
+)
+
+if [ "$(id -u)" -ne 0 ]; then
+  echo "install-deps: run as root (apt-get install is needed)" >&2
+  exit 1
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -q
+apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,15 @@
+# One folder per process; each is a thin shell around libraries in common/.
+function(avf_service name)
+  add_executable(avf-${name} ${ARGN})
+  target_link_libraries(avf-${name} PRIVATE avf_dds avf_warnings)
+  install(TARGETS avf-${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()
+
+add_subdirectory(robot-driver)
+add_subdirectory(fixture-controller)
+add_subdirectory(path-server)
+add_subdirectory(myo-bridge)
+add_subdirectory(intent-estimator)
+add_subdirectory(experiment-logger)
+add_subdirectory(sim-operator)
+add_subdirectory(vfctl)

@@ -1,0 +1,1 @@
+avf_service(experiment-logger main.cpp)

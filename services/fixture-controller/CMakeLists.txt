@@ -1,0 +1,1 @@
+avf_service(fixture-controller main.cpp)

@@ -1,0 +1,1 @@
+avf_service(intent-estimator main.cpp)

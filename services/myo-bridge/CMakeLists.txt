@@ -1,0 +1,1 @@
+avf_service(myo-bridge main.cpp)

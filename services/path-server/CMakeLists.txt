@@ -1,0 +1,1 @@
+avf_service(path-server main.cpp)

@@ -1,0 +1,1 @@
+avf_service(robot-driver main.cpp)

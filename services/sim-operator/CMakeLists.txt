@@ -1,0 +1,1 @@
+avf_service(sim-operator main.cpp)

@@ -1,0 +1,6 @@
+avf_service(vfctl main.cpp)
+set_target_properties(avf-vfctl PROPERTIES OUTPUT_NAME vfctl)
+# Where vfctl looks for the QoS profiles when FASTDDS_DEFAULT_PROFILES_FILE is unset:
+# the installed copy, then the source tree (a developer running from the build tree).
+target_compile_definitions(avf-vfctl PRIVATE
+  AVF_DEFAULT_QOS_FILES="${AVF_CONFIG_INSTALL_DIR}/qos/avf_qos.xml:${AVF_DATA_INSTALL_DIR}/configs/qos/avf_qos.xml:${PROJECT_SOURCE_DIR}/configs/qos/avf_qos.xml")
