@@ -52,6 +52,7 @@
          (the moving average and the clutch need them all): reliable, about a second
          of history at 200 Hz. -->
     <data_writer profile_name="stream">
+      <times><heartbeatPeriod><sec>0</sec><nanosec>200000000</nanosec></heartbeatPeriod></times>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>1000000</nanosec></max_blocking_time></reliability>
@@ -75,6 +76,7 @@
          starts or restarts later receives the current value at once. The path can be
          megabytes: published asynchronously so fragmentation never blocks a writer. -->
     <data_writer profile_name="latched">
+      <times><heartbeatPeriod><sec>0</sec><nanosec>200000000</nanosec></heartbeatPeriod></times>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -99,6 +101,7 @@
          reliable with two seconds of history at 1 kHz so the logger loses no sample
          under normal load. -->
     <data_writer profile_name="telemetry">
+      <times><heartbeatPeriod><sec>0</sec><nanosec>200000000</nanosec></heartbeatPeriod></times>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>2000</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>0</nanosec></max_blocking_time></reliability>

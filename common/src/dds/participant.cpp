@@ -34,8 +34,8 @@ void load_profiles(const std::filesystem::path& file) {
     if (!std::filesystem::exists(env)) {
       throw DdsError(std::string("FASTDDS_DEFAULT_PROFILES_FILE=") + env + " does not exist");
     }
-    // load_profiles() reads the environment variable's file.
-    if (factory->load_profiles() != ReturnCode_t::RETCODE_OK) {
+    // Fast DDS 2.9 itself only reads FASTRTPS_DEFAULT_PROFILES_FILE: load the file by name.
+    if (factory->load_XML_profiles_file(env) != ReturnCode_t::RETCODE_OK) {
       throw DdsError(std::string("QoS profiles file ") + env + " could not be parsed");
     }
   }
@@ -71,12 +71,15 @@ Participant::~Participant() {
 }
 
 fdds::Topic& Participant::topic(const topics::TopicInfo& info, fdds::TopicDataType* type) {
-  // Announce the compact TypeInformation in discovery, not the full TypeObject: Fast DDS
-  // 2.9 crashes (TypeObjectFactory::get_sequence_identifier) when it receives the
-  // TypeObject of a type with bounded sequences of structs from another participant.
-  // External tools still get the types from the IDL or the TypeLookup service.
+  // No type description in discovery. Fast DDS 2.9 crashes
+  // (TypeObjectFactory::get_sequence_identifier) when it receives the TypeObject of a
+  // type with bounded sequences of structs from another participant, and its
+  // TypeInformation is in a pre-1.3 format that Cyclone DDS rejects together with the
+  // whole endpoint announcement. Types match by name; external tools build them from
+  // the installed IDL (docs/external-tools.md). The TypeObjects stay registered in
+  // process (fastddsgen -typeobject) for tools that introspect the types.
   type->auto_fill_type_object(false);
-  type->auto_fill_type_information(true);
+  type->auto_fill_type_information(false);
   fdds::TypeSupport support(type);  // owns `type` from here on
   std::lock_guard lock(mutex_);
   if (auto it = topics_.find(info.name); it != topics_.end()) return *it->second;

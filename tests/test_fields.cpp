@@ -1,0 +1,126 @@
+// fields.hpp lists the members of every message by hand; the generated TypeObjects know
+// them from the IDL. The two must agree, name by name and in order, or generic tools
+// (vfctl echo/pub, the logger's columns) silently drop a field.
+#include <gtest/gtest.h>
+
+#include <avf/msg/CommonTypeObject.h>
+#include <avf/msg/EmgTypeObject.h>
+#include <avf/msg/FixtureTypeObject.h>
+#include <avf/msg/PathTypeObject.h>
+#include <avf/msg/RobotTypeObject.h>
+#include <avf/msg/SessionTypeObject.h>
+#include <avf/msg/SimTypeObject.h>
+#include <avf/msg/SystemTypeObject.h>
+
+#include <cmath>
+
+#include "avf/dds/json.hpp"
+
+namespace avf::dds {
+namespace {
+
+struct NameCollector {
+  std::vector<std::string> names;
+  template <class F>
+  void operator()(const char* key, F&) { names.emplace_back(key); }
+};
+
+// `get_object` runs after a sample exists: constructing a generated type registers its
+// file's TypeObjects, and asking for one before that crashes Fast DDS 2.9 on types
+// with sequences of structs.
+template <class T, class GetObject>
+void expect_fields_match(GetObject get_object) {
+  T sample;
+  const eprosima::fastrtps::types::TypeObject* object = get_object();
+  ASSERT_NE(object, nullptr);
+  std::vector<std::string> idl;
+  for (const auto& m : object->complete().struct_type().member_seq()) idl.push_back(m.detail().name());
+  NameCollector c;
+  visit_fields(sample, c);
+  EXPECT_EQ(c.names, idl) << "fields.hpp disagrees with the IDL of " << object->complete().struct_type().header().detail().type_name();
+}
+
+TEST(Fields, EveryTopicTypeMatchesItsIdl) {
+  expect_fields_match<msg::RobotState>(msg::GetCompleteRobotStateObject);
+  expect_fields_match<msg::FixtureCommand>(msg::GetCompleteFixtureCommandObject);
+  expect_fields_match<msg::FixtureState>(msg::GetCompleteFixtureStateObject);
+  expect_fields_match<msg::FixtureParameters>(msg::GetCompleteFixtureParametersObject);
+  expect_fields_match<msg::Path>(msg::GetCompletePathObject);
+  expect_fields_match<msg::EmgFrame>(msg::GetCompleteEmgFrameObject);
+  expect_fields_match<msg::EmgDeviceStatus>(msg::GetCompleteEmgDeviceStatusObject);
+  expect_fields_match<msg::Activation>(msg::GetCompleteActivationObject);
+  expect_fields_match<msg::Calibration>(msg::GetCompleteCalibrationObject);
+  expect_fields_match<msg::Pedal>(msg::GetCompletePedalObject);
+  expect_fields_match<msg::SessionCommand>(msg::GetCompleteSessionCommandObject);
+  expect_fields_match<msg::CommandReply>(msg::GetCompleteCommandReplyObject);
+  expect_fields_match<msg::SessionState>(msg::GetCompleteSessionStateObject);
+  expect_fields_match<msg::Heartbeat>(msg::GetCompleteHeartbeatObject);
+  expect_fields_match<msg::Diagnostic>(msg::GetCompleteDiagnosticObject);
+  expect_fields_match<msg::HandWrench>(msg::GetCompleteHandWrenchObject);
+  expect_fields_match<msg::MuscleDrive>(msg::GetCompleteMuscleDriveObject);
+}
+
+TEST(Fields, NestedTypesMatchTheirIdl) {
+  expect_fields_match<msg::Counter>(msg::GetCompleteCounterObject);
+  expect_fields_match<msg::PathSample>(msg::GetCompletePathSampleObject);
+  expect_fields_match<msg::SplineControlPoint>(msg::GetCompleteSplineControlPointObject);
+  expect_fields_match<msg::EmgSample>(msg::GetCompleteEmgSampleObject);
+}
+
+TEST(Json, RoundTripKeepsEveryValue) {
+  msg::RobotState s;
+  s.seq(42);
+  s.stamp_ns(-7);
+  s.mode(msg::ROBOT_MODE_SAFE);
+  s.q()[7] = 0.125;
+  s.tip_position({0.1, -0.2, 0.3});
+  s.in_contact(true);
+  const auto j = to_json(s);
+  EXPECT_EQ(j["seq"], 42);
+  EXPECT_EQ(j["mode"], 2);
+  EXPECT_EQ(j["q"].size(), 8u);
+  msg::RobotState back;
+  from_json(j, back);
+  EXPECT_EQ(back.seq(), 42u);
+  EXPECT_EQ(back.stamp_ns(), -7);
+  EXPECT_EQ(back.mode(), msg::ROBOT_MODE_SAFE);
+  EXPECT_DOUBLE_EQ(back.q()[7], 0.125);
+  EXPECT_DOUBLE_EQ(back.tip_position()[1], -0.2);
+  EXPECT_TRUE(back.in_contact());
+}
+
+TEST(Json, SequencesStringsAndInt8) {
+  msg::EmgFrame f;
+  f.samples().resize(2);
+  f.samples()[1].channel()[3] = -128;
+  msg::Heartbeat hb;
+  hb.name("robot-driver");
+  hb.counters().resize(1);
+  hb.counters()[0].name("late");
+  hb.counters()[0].value(5);
+  EXPECT_EQ(to_json(f)["samples"][1]["channel"][3], -128);
+  const auto j = to_json(hb);
+  EXPECT_EQ(j["name"], "robot-driver");
+  msg::Heartbeat back;
+  from_json(j, back);
+  EXPECT_EQ(back.name().to_string(), "robot-driver");
+  ASSERT_EQ(back.counters().size(), 1u);
+  EXPECT_EQ(back.counters()[0].value(), 5);
+}
+
+TEST(Json, BadInputNamesTheField) {
+  msg::Heartbeat hb;
+  try {
+    from_json(nlohmann::json::parse(R"({"pid": "abc"})"), hb);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("pid"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(from_json(nlohmann::json::parse(R"({"name": ")" + std::string(40, 'x') + "\"}"), hb),
+               std::invalid_argument);  // longer than string<32>
+  msg::RobotState s;
+  EXPECT_THROW(from_json(nlohmann::json::parse(R"({"q": [1, 2]})"), s), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace avf::dds
