@@ -18,6 +18,9 @@ option(AVF_BUILD_TESTS "Build the test suite" ON)
 option(AVF_BUILD_BENCHMARKS "Build the benchmarks" ON)
 
 include(GNUInstallDirs)
+# Every executable in one directory, so the supervisor and the scripts find them all
+# (build/bin) as they will after installation.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 # Warnings for our code only; generated DDS code gets the compiler defaults.
 # -Wpedantic is left out: Debian's fastcdr 1.0 headers trip a C++20 reversed-operator
@@ -49,9 +52,7 @@ set(AVF_DATA_INSTALL_DIR ${CMAKE_INSTALL_FULL_DATADIR}/avf)
 add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(services)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/deploy/CMakeLists.txt)
-  add_subdirectory(deploy)
-endif()
+add_subdirectory(deploy)
 
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/avf/configs)
 

@@ -24,6 +24,21 @@ foreach(svc IN LISTS AVF_SERVICES)
 endforeach()
 
 add_subdirectory(external)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/deploy/CMakeLists.txt)
-  add_subdirectory(deploy)
+add_subdirectory(deploy)
+
+# Documentation that must agree with the code.
+add_test(NAME docs_topics_table
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/docs_topics_test.sh $<TARGET_FILE:avf-vfctl>
+          ${PROJECT_SOURCE_DIR}/docs/topics.md)
+add_test(NAME docs_configuration_up_to_date
+  COMMAND bash -c "${PROJECT_SOURCE_DIR}/deploy/gen-config-docs.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/configuration.md && diff -u ${PROJECT_SOURCE_DIR}/docs/configuration.md ${CMAKE_CURRENT_BINARY_DIR}/configuration.md && echo '1 passed, 0 failed'")
+set_tests_properties(docs_topics_table docs_configuration_up_to_date PROPERTIES LABELS docs)
+
+# The whole simulated lab under the supervisor: heartbeats, restart after SIGKILL, clean stop.
+if(TARGET avf-supervisor)
+  add_test(NAME supervisor_integration
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/supervisor_integration_test.sh $<TARGET_FILE:avf-supervisor>
+            $<TARGET_FILE:avf-vfctl> ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(supervisor_integration PROPERTIES LABELS wiring TIMEOUT 120
+    ENVIRONMENT "AVF_DOMAIN_ID=140")
 endif()
