@@ -72,12 +72,15 @@ TEST(PeriodicLoop, StallSkipsMissedDeadlinesInsteadOfBursting) {
   const std::int64_t until = monotonic_ns() + 10 * kMs;
   while (monotonic_ns() < until) {
   }
+  const std::uint64_t missed_before = loop.peek().missed_periods;
+  const std::int64_t stall_end = monotonic_ns();
   const std::int64_t late_deadline = loop.wait_next();
-  const std::int64_t after = loop.wait_next();
-  EXPECT_GE(loop.peek().missed_periods, 8u);
-  // The late tick is served once, then the loop is back on the grid one period later:
-  // no burst of back-to-back ticks for the deadlines it slept through.
-  EXPECT_EQ(after - late_deadline, (loop.peek().missed_periods + 1) * kMs);
+  const std::uint64_t skipped = loop.peek().missed_periods - missed_before;
+  EXPECT_GE(skipped, 8u);
+  // The late tick is served once and the next deadline lies in the future, on the grid
+  // just past the skipped ones: no burst of back-to-back ticks for the slept-through ones.
+  EXPECT_EQ(loop.next_deadline_ns() - late_deadline, static_cast<std::int64_t>(skipped + 1) * kMs);
+  EXPECT_GT(loop.next_deadline_ns(), stall_end);
 }
 
 }  // namespace
