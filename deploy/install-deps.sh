@@ -20,6 +20,8 @@ packages=(
   cyclonedds-dev cyclonedds-tools
   # process tools used by the supervisor and the tests
   procps psmisc
+  # JSON checks in the wiring tests
+  python3
 )
 
 if [ "$(id -u)" -ne 0 ]; then

@@ -5,9 +5,16 @@ include(GoogleTest)
 add_executable(avf_unit_tests
   test_config.cpp
   test_periodic_loop.cpp
-  test_fields.cpp)
+  test_fields.cpp
+  test_path.cpp)
 target_link_libraries(avf_unit_tests PRIVATE avf_dds GTest::gtest_main avf_warnings)
 gtest_discover_tests(avf_unit_tests PROPERTIES LABELS unit)
+
+# The path's evaluation and projection allocate nothing: replaces operator new and malloc,
+# so it is an executable of its own.
+add_executable(avf_path_alloc_tests test_path_alloc.cpp)
+target_link_libraries(avf_path_alloc_tests PRIVATE avf_core GTest::gtest_main avf_warnings)
+gtest_discover_tests(avf_path_alloc_tests PROPERTIES LABELS unit)
 
 # Start-up of every service: --help, bad configurations, clean stop on SIGTERM.
 set(AVF_SERVICES robot-driver fixture-controller path-server myo-bridge intent-estimator
@@ -42,3 +49,39 @@ if(TARGET avf-supervisor)
   set_tests_properties(supervisor_integration PROPERTIES LABELS wiring TIMEOUT 120
     ENVIRONMENT "AVF_DOMAIN_ID=140")
 endif()
+
+# The virtual fixture's law, clutch and engagement (common/include/avf/fixture).
+add_executable(avf_fixture_tests test_corridor.cpp test_virtual_fixture.cpp)
+target_link_libraries(avf_fixture_tests PRIVATE avf_core GTest::gtest_main avf_warnings)
+gtest_discover_tests(avf_fixture_tests PROPERTIES LABELS unit)
+
+# fixture-controller over real DDS with a scripted robot-state stream.
+add_executable(fixture_controller_e2e fixture_controller_e2e.cpp)
+target_link_libraries(fixture_controller_e2e PRIVATE avf_dds avf_warnings)
+add_test(NAME fixture_controller_e2e
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fixture_controller_e2e.sh $<TARGET_FILE:avf-fixture-controller>
+          $<TARGET_FILE:fixture_controller_e2e> ${PROJECT_SOURCE_DIR}/configs/qos/avf_qos.xml)
+set_tests_properties(fixture_controller_e2e PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=141")
+
+add_test(NAME vfctl_offline_fit_and_replay
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vfctl_offline_test.sh $<TARGET_FILE:avf-vfctl>)
+set_tests_properties(vfctl_offline_fit_and_replay PROPERTIES LABELS unit TIMEOUT 60)
+
+if(AVF_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+add_subdirectory(robot)
+add_subdirectory(emg)
+
+# path-server's core: library on disk, recorder, task definitions.
+add_executable(avf_path_server_tests test_path_library.cpp)
+target_link_libraries(avf_path_server_tests PRIVATE avf_core GTest::gtest_main avf_warnings)
+target_compile_definitions(avf_path_server_tests PRIVATE AVF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(avf_path_server_tests PROPERTIES LABELS unit)
+
+# The EMG chain over DDS: muscle drive -> myo-bridge -> intent-estimator, calibration via vfctl.
+add_test(NAME emg_chain_over_dds
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/emg_chain_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${PROJECT_SOURCE_DIR}/configs/qos/avf_qos.xml)
+set_tests_properties(emg_chain_over_dds PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=142")

@@ -46,6 +46,7 @@ TEST(Fields, EveryTopicTypeMatchesItsIdl) {
   expect_fields_match<msg::FixtureState>(msg::GetCompleteFixtureStateObject);
   expect_fields_match<msg::FixtureParameters>(msg::GetCompleteFixtureParametersObject);
   expect_fields_match<msg::Path>(msg::GetCompletePathObject);
+  expect_fields_match<msg::PathLibraryIndex>(msg::GetCompletePathLibraryIndexObject);
   expect_fields_match<msg::EmgFrame>(msg::GetCompleteEmgFrameObject);
   expect_fields_match<msg::EmgDeviceStatus>(msg::GetCompleteEmgDeviceStatusObject);
   expect_fields_match<msg::Activation>(msg::GetCompleteActivationObject);
@@ -65,6 +66,7 @@ TEST(Fields, NestedTypesMatchTheirIdl) {
   expect_fields_match<msg::PathSample>(msg::GetCompletePathSampleObject);
   expect_fields_match<msg::SplineControlPoint>(msg::GetCompleteSplineControlPointObject);
   expect_fields_match<msg::EmgSample>(msg::GetCompleteEmgSampleObject);
+  expect_fields_match<msg::PathEntry>(msg::GetCompletePathEntryObject);
 }
 
 TEST(Json, RoundTripKeepsEveryValue) {

@@ -1,1 +1,2 @@
 avf_service(myo-bridge main.cpp)
+target_link_libraries(avf-myo-bridge PRIVATE avf_emg)

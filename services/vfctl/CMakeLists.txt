@@ -1,4 +1,5 @@
-avf_service(vfctl main.cpp)
+avf_service(vfctl main.cpp offline.cpp)
+target_link_libraries(avf-vfctl PRIVATE avf_emg)
 set_target_properties(avf-vfctl PROPERTIES OUTPUT_NAME vfctl)
 # Where vfctl looks for the QoS profiles when FASTDDS_DEFAULT_PROFILES_FILE is unset:
 # the installed copy, then the source tree (a developer running from the build tree).

@@ -7,6 +7,9 @@
 //   vfctl topics
 #include <unistd.h>
 
+#include <fstream>
+#include <optional>
+
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
@@ -20,6 +23,7 @@
 #include "avf/dds/json.hpp"
 #include "avf/dds/participant.hpp"
 #include "avf/periodic_loop.hpp"
+#include "offline.hpp"
 
 #ifndef AVF_DEFAULT_QOS_FILES
 #define AVF_DEFAULT_QOS_FILES ""
@@ -46,7 +50,20 @@ void usage(std::ostream& os) {
         "  pub TOPIC JSON\n"
         "        publishes one sample (absent fields keep their defaults).\n"
         "  topics\n"
-        "        lists every topic with its type and QoS profile.\n\n"
+        "        lists every topic with its type and QoS profile.\n"
+        "  path list | select ID | delete ID | import FILE | record start|stop [--name N]\n"
+        "        the path library of path-server; * marks the active path.\n"
+        "  emg calibrate rest|mvc --seconds N [--subject S]\n"
+        "        record the rest level or the maximum voluntary contraction (intent-estimator).\n"
+        "  emg process EMG.csv --config CFG.json -o OUT.csv\n"
+        "        runs the EMG chain on a recording (MAV per channel, gamma, clutch), offline.\n"
+        "  fixture on | off\n"
+        "        switch the fixture (free-motion trials run with it off).\n"
+        "  path fit DEMO.csv -o PATH.json [--name N] [--closed] [--resample-step M]\n"
+        "           [--smoothing M] [--table-step M]\n"
+        "        fits a path to a demonstration (columns t,x,y,z,ax,ay,az), offline.\n"
+        "  fixture replay --path PATH.json [--params PARAMS.json] TRAJ.csv -o OUT.csv\n"
+        "        runs the fixture law on a trajectory (t,x,y,z,vx,vy,vz,fx,fy,fz,gamma), offline.\n\n"
         "The domain is --domain, else AVF_DOMAIN_ID, else 0. The QoS profiles are --profiles,\n"
         "else FASTDDS_DEFAULT_PROFILES_FILE, else the installed configs/qos/avf_qos.xml.\n";
 }
@@ -247,6 +264,142 @@ int cmd_pub(dds::Participant& participant, const std::vector<std::string>& args)
   return rc;
 }
 
+// Sends a SessionCommand and waits for the CommandReply with its id.
+int send_command(dds::Participant& participant, msg::SessionCommand cmd, double timeout_s = 10.0) {
+  cmd.stamp_ns(wall_clock_ns());
+  cmd.command_id(static_cast<std::uint64_t>(wall_clock_ns()) ^ (static_cast<std::uint64_t>(::getpid()) << 48));
+  std::mutex m;
+  std::condition_variable cv;
+  std::optional<msg::CommandReply> reply;
+  dds::Reader<msg::CommandReply> reader(participant, [&](const msg::CommandReply& r, const auto&) {
+    std::lock_guard lock(m);
+    if (r.command_id() == cmd.command_id() && !reply) {
+      reply = r;
+      cv.notify_all();
+    }
+  });
+  dds::Writer<msg::SessionCommand> writer(participant);
+  for (int i = 0; i < 150 && writer.matched_readers() == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (writer.matched_readers() == 0) {
+    std::cerr << "vfctl: no service subscribes to commands on domain " << participant.domain_id() << "\n";
+    return kExitFailure;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // let the reply reader match too
+  writer.write(cmd);
+  std::unique_lock lock(m);
+  if (!cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return reply.has_value(); })) {
+    std::cerr << "vfctl: no reply within " << timeout_s << " s\n";
+    return kExitFailure;
+  }
+  (reply->ok() ? std::cout : std::cerr) << reply->responder() << ": " << reply->message() << "\n";
+  return reply->ok() ? kExitOk : kExitFailure;
+}
+
+int cmd_path(dds::Participant& participant, const std::vector<std::string>& args) {
+  if (args.empty()) { std::cerr << "vfctl path: list | select ID | delete ID | import FILE | record start|stop [--name N]\n"; return kExitUsage; }
+  msg::SessionCommand c;
+  c.target("path-server");
+  const auto& verb = args[0];
+  if (verb == "list") {
+    int rc = kExitFailure;
+    std::mutex m;
+    std::condition_variable cv;
+    bool done = false;
+    dds::Reader<msg::PathLibraryIndex> reader(participant, [&](const msg::PathLibraryIndex& idx, const auto&) {
+      std::lock_guard lock(m);
+      if (done) return;
+      std::cout << std::left << std::setw(2) << "" << std::setw(44) << "ID" << std::setw(10) << "LENGTH[m]" << "NAME\n";
+      for (const auto& e : idx.entries()) {
+        const bool active = e.path_id() == idx.active_id();
+        std::ostringstream len;
+        len << std::fixed << std::setprecision(4) << e.length();
+        std::cout << std::left << std::setw(2) << (active ? "*" : "") << std::setw(44) << e.path_id()
+                  << std::setw(10) << len.str() << e.name() << (e.has_demonstration() ? "" : " (no demonstration)") << "\n";
+      }
+      std::cout << idx.entries().size() << " paths; active: "
+                << (idx.active_id().size() ? idx.active_id().to_string() + " v" + std::to_string(idx.active_version()) : "none")
+                << (idx.recording() ? "; recording" : "") << "\n";
+      done = true;
+      rc = kExitOk;
+      cv.notify_all();
+    });
+    std::unique_lock lock(m);
+    if (!cv.wait_for(lock, std::chrono::seconds(5), [&] { return done; })) std::cerr << "vfctl path list: no path-server answered\n";
+    return rc;
+  }
+  if ((verb == "select" || verb == "delete") && args.size() == 2) {
+    c.kind(verb == "select" ? msg::COMMAND_PATH_SELECT : msg::COMMAND_PATH_DELETE);
+    c.text(args[1]);
+    return send_command(participant, c);
+  }
+  if (verb == "import" && args.size() == 2) {
+    std::ifstream in(args[1]);
+    if (!in) { std::cerr << "vfctl path import: cannot read " << args[1] << "\n"; return kExitFailure; }
+    std::stringstream ss;
+    ss << in.rdbuf();
+    if (ss.str().size() > 4096) {
+      std::cerr << "vfctl path import: " << args[1] << " is " << ss.str().size()
+                << " bytes; over DDS at most 4096 fit: copy the file into the library directory instead\n";
+      return kExitFailure;
+    }
+    c.kind(msg::COMMAND_PATH_IMPORT);
+    c.text(ss.str());
+    return send_command(participant, c, 30.0);
+  }
+  if (verb == "record" && args.size() >= 2 && (args[1] == "start" || args[1] == "stop")) {
+    c.kind(args[1] == "start" ? msg::COMMAND_PATH_RECORD_START : msg::COMMAND_PATH_RECORD_STOP);
+    if (args.size() == 4 && args[2] == "--name") c.text(args[3]);
+    else if (args.size() != 2) { std::cerr << "vfctl path record start|stop [--name NAME]\n"; return kExitUsage; }
+    return send_command(participant, c, 30.0);
+  }
+  std::cerr << "vfctl path: unknown or incomplete command\n";
+  return kExitUsage;
+}
+
+int cmd_emg(dds::Participant& participant, const std::vector<std::string>& args) {
+  // vfctl emg calibrate rest|mvc --seconds N [--subject S]
+  if (args.size() >= 2 && args[0] == "calibrate" && (args[1] == "rest" || args[1] == "mvc")) {
+    double seconds = 5.0;
+    std::string subject;
+    for (std::size_t i = 2; i + 1 < args.size(); i += 2) {
+      if (args[i] == "--seconds") {
+        auto v = parse_double(args[i + 1]);
+        if (!v || *v <= 0 || *v > 120) { std::cerr << "vfctl emg calibrate: --seconds in (0, 120]\n"; return kExitUsage; }
+        seconds = *v;
+      } else if (args[i] == "--subject") {
+        subject = args[i + 1];
+      } else {
+        std::cerr << "vfctl emg calibrate: unknown option " << args[i] << "\n";
+        return kExitUsage;
+      }
+    }
+    if (args.size() % 2 != 0) { std::cerr << "vfctl emg calibrate: option without value\n"; return kExitUsage; }
+    msg::SessionCommand c;
+    c.kind(args[1] == "rest" ? msg::COMMAND_EMG_CALIBRATE_REST : msg::COMMAND_EMG_CALIBRATE_MVC);
+    c.target("intent-estimator");
+    c.value(seconds);
+    c.subject(subject);
+    std::cout << "recording " << args[1] << " for " << seconds << " s (plus the settle time)...\n";
+    return send_command(participant, c, seconds + 15.0);
+  }
+  std::cerr << "vfctl emg: calibrate rest|mvc --seconds N [--subject S] | process EMG.csv --config CFG.json -o OUT.csv\n";
+  return kExitUsage;
+}
+
+int cmd_fixture(dds::Participant& participant, const std::vector<std::string>& args) {
+  if (args.size() == 1 && (args[0] == "on" || args[0] == "off")) {
+    msg::SessionCommand c;
+    c.kind(msg::COMMAND_FIXTURE_ENABLE);
+    c.target("fixture-controller");
+    c.value(args[0] == "on" ? 1.0 : 0.0);
+    return send_command(participant, c);
+  }
+  std::cerr << "vfctl fixture: on | off | replay ...\n";
+  return kExitUsage;
+}
+
 }  // namespace
 }  // namespace avf
 
@@ -273,6 +426,16 @@ int main(int argc, char** argv) {
   const std::string command = args[i];
   const std::vector<std::string> rest(args.begin() + static_cast<long>(i) + 1, args.end());
   if (domain < 0 || domain > 232) { std::cerr << "vfctl: domain must be in [0, 232]\n"; return kExitUsage; }
+  // Offline modes: files in, files out, no DDS.
+  if (command == "path" && !rest.empty() && rest[0] == "fit") {
+    return avf::vfctl::path_fit({rest.begin() + 1, rest.end()});
+  }
+  if (command == "emg" && !rest.empty() && rest[0] == "process") {
+    return avf::vfctl::emg_process({rest.begin() + 1, rest.end()});
+  }
+  if (command == "fixture" && !rest.empty() && rest[0] == "replay") {
+    return avf::vfctl::fixture_replay({rest.begin() + 1, rest.end()});
+  }
   if (command == "topics") {
     for (const auto& t : avf::topics::kAll) std::cout << t.name << "  " << t.type << "  " << t.qos << "\n";
     return 0;
@@ -286,6 +449,9 @@ int main(int argc, char** argv) {
     if (command == "status") return avf::cmd_status(participant, rest);
     if (command == "echo") return avf::cmd_echo(participant, rest);
     if (command == "pub") return avf::cmd_pub(participant, rest);
+    if (command == "path") return avf::cmd_path(participant, rest);
+    if (command == "fixture") return avf::cmd_fixture(participant, rest);
+    if (command == "emg") return avf::cmd_emg(participant, rest);
     std::cerr << "vfctl: unknown command '" << command << "'\n";
     avf::usage(std::cerr);
     return kExitUsage;

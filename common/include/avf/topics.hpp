@@ -24,6 +24,7 @@ inline constexpr TopicInfo kFixtureCommand{"avf/fixture_command", "avf::msg::Fix
 inline constexpr TopicInfo kFixtureState{"avf/fixture_state", "avf::msg::FixtureState", kQosTelemetry};
 inline constexpr TopicInfo kFixtureParameters{"avf/fixture_parameters", "avf::msg::FixtureParameters", kQosLatched};
 inline constexpr TopicInfo kPath{"avf/path", "avf::msg::Path", kQosLatched};
+inline constexpr TopicInfo kPathLibrary{"avf/path_library", "avf::msg::PathLibraryIndex", kQosLatched};
 inline constexpr TopicInfo kEmgFrame{"avf/emg_frame", "avf::msg::EmgFrame", kQosStream};
 inline constexpr TopicInfo kEmgDeviceStatus{"avf/emg_device_status", "avf::msg::EmgDeviceStatus", kQosTelemetry};
 inline constexpr TopicInfo kActivation{"avf/activation", "avf::msg::Activation", kQosStream};
@@ -38,7 +39,7 @@ inline constexpr TopicInfo kHandWrench{"avf/sim/hand_wrench", "avf::msg::HandWre
 inline constexpr TopicInfo kMuscleDrive{"avf/sim/muscle_drive", "avf::msg::MuscleDrive", kQosStream};
 
 inline constexpr std::array kAll{
-    kRobotState, kFixtureCommand, kFixtureState, kFixtureParameters, kPath,
+    kRobotState, kFixtureCommand, kFixtureState, kFixtureParameters, kPath, kPathLibrary,
     kEmgFrame, kEmgDeviceStatus, kActivation, kCalibration, kPedal,
     kSessionCommand, kCommandReply, kSessionState, kHeartbeat, kDiagnostic,
     kHandWrench, kMuscleDrive};

@@ -43,6 +43,12 @@ template <class V> void visit_fields(msg::Path& m, V& v) {
   AVF_F(degree); AVF_F(knots); AVF_F(control_points); AVF_F(u_of_s); AVF_F(sample_step);
   AVF_F(samples);
 }
+template <class V> void visit_fields(msg::PathEntry& m, V& v) {
+  AVF_F(path_id); AVF_F(name); AVF_F(created); AVF_F(length); AVF_F(has_demonstration);
+}
+template <class V> void visit_fields(msg::PathLibraryIndex& m, V& v) {
+  AVF_F(stamp_ns); AVF_F(active_id); AVF_F(active_version); AVF_F(recording); AVF_F(entries);
+}
 template <class V> void visit_fields(msg::EmgSample& m, V& v) {
   AVF_F(device_time_ns); AVF_F(sample_index); AVF_F(channel);
 }

@@ -38,6 +38,7 @@ AVF_BIND_TOPIC(FixtureCommand, kFixtureCommand)
 AVF_BIND_TOPIC(FixtureState, kFixtureState)
 AVF_BIND_TOPIC(FixtureParameters, kFixtureParameters)
 AVF_BIND_TOPIC(Path, kPath)
+AVF_BIND_TOPIC(PathLibraryIndex, kPathLibrary)
 AVF_BIND_TOPIC(EmgFrame, kEmgFrame)
 AVF_BIND_TOPIC(EmgDeviceStatus, kEmgDeviceStatus)
 AVF_BIND_TOPIC(Activation, kActivation)
@@ -62,7 +63,7 @@ bool with_topic_type(std::string_view name, F&& f) {
     return true;                                                   \
   }
   AVF_TRY(RobotState) AVF_TRY(FixtureCommand) AVF_TRY(FixtureState)
-  AVF_TRY(FixtureParameters) AVF_TRY(Path) AVF_TRY(EmgFrame) AVF_TRY(EmgDeviceStatus)
+  AVF_TRY(FixtureParameters) AVF_TRY(Path) AVF_TRY(PathLibraryIndex) AVF_TRY(EmgFrame) AVF_TRY(EmgDeviceStatus)
   AVF_TRY(Activation) AVF_TRY(Calibration) AVF_TRY(Pedal) AVF_TRY(SessionCommand)
   AVF_TRY(CommandReply) AVF_TRY(SessionState) AVF_TRY(Heartbeat) AVF_TRY(Diagnostic)
   AVF_TRY(HandWrench) AVF_TRY(MuscleDrive)

@@ -1,0 +1,1 @@
+# tests of avf_robot (issue 4, in progress)
