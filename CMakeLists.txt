@@ -23,11 +23,12 @@ include(GNUInstallDirs)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 # Warnings for our code only; generated DDS code gets the compiler defaults.
+# -Wnull-dereference is left out: GCC 12 reports false positives inside Eigen copies.
 # -Wpedantic is left out: Debian's fastcdr 1.0 headers trip a C++20 reversed-operator
 # ambiguity that GCC reports as an error under -Wpedantic.
 add_library(avf_warnings INTERFACE)
 target_compile_options(avf_warnings INTERFACE -Wall -Wextra -Wshadow -Wnon-virtual-dtor
-  -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wnull-dereference)
+  -Wold-style-cast -Wcast-align -Woverloaded-virtual)
 if(AVF_WERROR)
   target_compile_options(avf_warnings INTERFACE -Werror)
 endif()
