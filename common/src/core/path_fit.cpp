@@ -90,14 +90,14 @@ constexpr std::size_t kSpikeNeighbours = 2;
 
 std::vector<Eigen::Vector3d> despiked(const std::vector<DemoSample>& demo) {
   const std::size_t n = demo.size();
+  std::vector<Eigen::Vector3d> prefix(n + 1, Eigen::Vector3d::Zero());
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + demo[i].position;
   std::vector<Eigen::Vector3d> out(n);
   for (std::size_t i = 0; i < n; ++i) {
-    std::size_t lo = i, hi = i;
+    std::size_t lo = i, hi = i + 1;  // window [lo, hi)
     while (lo > 0 && i - lo < kSpikeNeighbours && demo[lo - 1].t >= demo[i].t - 0.5 * kSpikeWindow) --lo;
-    while (hi + 1 < n && hi - i < kSpikeNeighbours && demo[hi + 1].t <= demo[i].t + 0.5 * kSpikeWindow) ++hi;
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (std::size_t j = lo; j <= hi; ++j) sum += demo[j].position;
-    out[i] = sum / static_cast<double>(hi - lo + 1);
+    while (hi < n && hi - i <= kSpikeNeighbours && demo[hi].t <= demo[i].t + 0.5 * kSpikeWindow) ++hi;
+    out[i] = (prefix[hi] - prefix[lo]) / static_cast<double>(hi - lo);
   }
   return out;
 }

@@ -45,9 +45,10 @@ struct FitOptions {
   double rest_time = 0.1;
   // Closed curves only: the demonstration must come back to within this of its start [m].
   double max_closure_gap = 5e-3;
-  // Weight of the smoothing penalty (fourth differences of the control polygon, i.e.
-  // changes of curvature) relative to the data; 0: plain least squares. The smoothing
-  // comes mostly from smoothing_length; this damps the wiggles noise leaves between knots.
+  // Weight of the smoothing penalty relative to the data (the jumps of the third
+  // derivative at the knots, i.e. changes of curvature: lines, circles and helices are
+  // not pulled); 0: plain least squares. The smoothing comes mostly from
+  // smoothing_length; this damps the wiggles noise leaves between knots.
   double smoothing_penalty = 0.005;
   void validate() const;            // throws PathError naming the bad option
 };
