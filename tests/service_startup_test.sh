@@ -32,7 +32,8 @@ grep -q "cannot open" <<<"$out" || fail "missing file message: $out"
 
 "$bin" --config "$config" > "$tmp/log" 2>&1 &
 pid=$!
-"$vfctl" status --expect "$name" --wait 15 > "$tmp/status" || { cat "$tmp/status" "$tmp/log"; fail "no RUNNING heartbeat from $name"; }
+# Alone, a service may be DEGRADED (intent-estimator without an EMG stream): up is enough.
+"$vfctl" status --expect "$name" --allow-degraded --wait 15 > "$tmp/status" || { cat "$tmp/status" "$tmp/log"; fail "no RUNNING or DEGRADED heartbeat from $name"; }
 grep "^$name " "$tmp/status"
 # Heartbeats keep coming at about 1 Hz: three more within 5 s.
 "$vfctl" echo avf/heartbeat --count 3 --timeout 5 > "$tmp/hb" || fail "fewer than 3 heartbeats in 5 s"

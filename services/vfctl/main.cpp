@@ -40,10 +40,11 @@ constexpr int kExitMissing = 3;  // status --expect: a process is missing or not
 void usage(std::ostream& os) {
   os << "usage: vfctl [--domain N] [--profiles FILE] COMMAND ...\n\n"
         "commands:\n"
-        "  status [--wait S] [--expect NAME,...] [--json]\n"
+        "  status [--wait S] [--expect NAME,...] [--allow-degraded] [--json]\n"
         "        one line per process whose heartbeat is seen within S seconds (default 2):\n"
         "        name, state, last heartbeat age, pid, loop rate, status. With --expect,\n"
-        "        exits 3 unless every named process is seen in state RUNNING.\n"
+        "        exits 3 unless every named process is seen in state RUNNING (or DEGRADED,\n"
+        "        with --allow-degraded: up, but an input is missing).\n"
         "  echo TOPIC [--count N] [--timeout S]\n"
         "        prints samples of TOPIC as JSON lines (N samples, default unlimited;\n"
         "        exits 1 if fewer than N arrive within S seconds).\n"
@@ -106,8 +107,11 @@ int cmd_status(dds::Participant& participant, const std::vector<std::string>& ar
   double wait_s = 2.0;
   std::vector<std::string> expect;
   bool json = false;
+  bool allow_degraded = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--wait" && i + 1 < args.size()) {
+    if (args[i] == "--allow-degraded") {
+      allow_degraded = true;
+    } else if (args[i] == "--wait" && i + 1 < args.size()) {
       auto v = parse_double(args[++i]);
       if (!v) { std::cerr << "vfctl status: --wait takes seconds\n"; return kExitUsage; }
       wait_s = *v;
@@ -137,7 +141,10 @@ int cmd_status(dds::Participant& participant, const std::vector<std::string>& ar
   auto all_expected_running = [&] {
     for (const auto& e : expect) {
       bool ok = false;
-      for (const auto& [k, s] : seen) ok |= s.last.name() == e && s.last.state() == msg::PROCESS_RUNNING;
+      for (const auto& [k, s] : seen) {
+        ok |= s.last.name() == e && (s.last.state() == msg::PROCESS_RUNNING ||
+                                     (allow_degraded && s.last.state() == msg::PROCESS_DEGRADED));
+      }
       if (!ok) return false;
     }
     return true;
@@ -180,7 +187,8 @@ int cmd_status(dds::Participant& participant, const std::vector<std::string>& ar
   if (!expect.empty() && !all_expected_running()) {
     for (const auto& e : expect) {
       if (!newest.count(e)) std::cerr << "vfctl status: no heartbeat from " << e << "\n";
-      else if (newest[e]->last.state() != msg::PROCESS_RUNNING)
+      else if (newest[e]->last.state() != msg::PROCESS_RUNNING &&
+               !(allow_degraded && newest[e]->last.state() == msg::PROCESS_DEGRADED))
         std::cerr << "vfctl status: " << e << " is " << state_name(newest[e]->last.state()) << "\n";
     }
     return kExitMissing;
