@@ -31,8 +31,15 @@ echo "install: ok"
 if [ $sanitize -eq 1 ]; then
   echo "== unit tests under address + undefined-behaviour sanitizers"
   asan=$root/build-asan
+  # The gtest executables of the libraries; the allocation-counting tests replace
+  # operator new and are left to the plain build.
+  unit_targets="avf_unit_tests avf_fixture_tests avf_path_server_tests avf_emg_tests avf_robot_tests"
   cmake -S "$root" -B "$asan" -DAVF_SANITIZE=ON -DAVF_WERROR=ON -DAVF_BUILD_BENCHMARKS=OFF > "$asan.configure.log"
-  cmake --build "$asan" -j"$(nproc)" --target avf_unit_tests
-  (cd "$asan" && ctest -j2 -L unit --output-on-failure)
+  # shellcheck disable=SC2086
+  cmake --build "$asan" -j"$(nproc)" --target $unit_targets
+  for t in $unit_targets; do
+    echo "-- $t"
+    (cd "$asan" && "./bin/$t" --gtest_brief=1)
+  done
 fi
 echo "run-tests: all passed"
