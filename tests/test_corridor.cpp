@@ -87,12 +87,10 @@ TEST_P(ShapeTest, ForceIsContinuousEverywhere) {
   for (int k = 0; k < 48; ++k) {
     const double th = 2 * M_PI * k / 48.0 + 0.013;
     const Eigen::Vector2d dir(std::cos(th), std::sin(th));
-    Eigen::Vector2d prev = corridor_force(g, Eigen::Vector2d::Zero(), rate, kDelta);
     for (double r = step; r < 0.01; r += step * 50) {
       const Eigen::Vector2d f = corridor_force(g, dir * r, rate, kDelta);
       const Eigen::Vector2d f2 = corridor_force(g, dir * (r + step), rate, kDelta);
       worst = std::max(worst, (f2 - f).norm());
-      prev = f;
     }
   }
   // Stiffness 1500 N/m and damping 15 N*s/m ramping over 0.3 * 1.5 mm at 0.036 m/s:

@@ -112,7 +112,8 @@ TEST_F(FixtureTest, ShrinksOneWayAndNeverBelowNominal) {
     tick(at_b(d), {0, 0.1, 0});  // approaching the path
     EXPECT_LE(out_.delta_b, previous + 1e-15);
     EXPECT_GE(out_.delta_b, params_.delta_bar_b - 1e-15);
-    EXPECT_NEAR(out_.f_ve_tnb[2], out_.f_ve_tnb[2], 0.0);
+    // Approaching inside the corridor, which shrinks onto the tool: no elastic pull.
+    EXPECT_LT(std::abs(out_.f_ve_tnb[2]), params_.d_b * 0.1 + 1e-9);
     previous = out_.delta_b;
   }
   EXPECT_NEAR(out_.delta_b, params_.delta_bar_b, 1e-15);
