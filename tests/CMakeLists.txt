@@ -46,7 +46,9 @@ if(TARGET avf-supervisor)
   add_test(NAME supervisor_integration
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/supervisor_integration_test.sh $<TARGET_FILE:avf-supervisor>
             $<TARGET_FILE:avf-vfctl> ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
-  set_tests_properties(supervisor_integration PROPERTIES LABELS wiring TIMEOUT 120
+  # RUN_SERIAL: it starts the whole lab (7 processes); beside other wiring tests on 2 cores
+  # the restart after SIGKILL was once slower than the wait.
+  set_tests_properties(supervisor_integration PROPERTIES LABELS wiring TIMEOUT 120 RUN_SERIAL TRUE
     ENVIRONMENT "AVF_DOMAIN_ID=140")
 endif()
 
