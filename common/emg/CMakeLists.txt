@@ -10,7 +10,9 @@ add_library(avf_emg STATIC
   src/replay_source.cpp
   src/synthetic_source.cpp
   src/bgapi.cpp
-  src/myo_link.cpp)
+  src/myo_link.cpp
+  src/serial_port.cpp
+  src/myo_serial_source.cpp)
 target_include_directories(avf_emg PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(avf_emg PUBLIC avf_core PRIVATE avf_warnings)
 set_target_properties(avf_emg PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -65,7 +65,7 @@ std::string format_mac(const bgapi::Address& a) {
 void EmgNotificationDecoder::reset() noexcept { *this = EmgNotificationDecoder{}; }
 
 bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::uint8_t> value,
-                                    std::int64_t now_ns, EmgFrame& out) noexcept {
+                                    std::int64_t now_ns, EmgFrame& out, bool arrival_known) noexcept {
   int ch = -1;
   for (int k = 0; k < 4; ++k) {
     if (kEmgHandles[static_cast<std::size_t>(k)] == handle) ch = k;
@@ -93,7 +93,7 @@ bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::u
     const std::int64_t predicted = origin_ns_ + static_cast<std::int64_t>(next_index_ + 1) * kPeriod;
     // Rounded: a whole lost rotation shows as about 4 packet periods of lateness.
     const std::int64_t late_packets = (now_ns - predicted + kPacketPeriod / 2) / kPacketPeriod;
-    const std::int64_t rotations = late_packets - r >= 4 ? (late_packets - r) / 4 : 0;
+    const std::int64_t rotations = arrival_known && late_packets - r >= 4 ? (late_packets - r) / 4 : 0;
     const std::int64_t lost = r + 4 * rotations;
     if (lost > 0) {
       gap = true;
@@ -104,7 +104,7 @@ bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::u
     // Follow the host clock slowly (see the header).
     const std::int64_t late =
         now_ns - (origin_ns_ + static_cast<std::int64_t>(next_index_ + 1) * kPeriod);
-    origin_ns_ += late < 0 ? std::max<std::int64_t>(late, -1'000'000) : late / 1000;
+    if (arrival_known) origin_ns_ += late < 0 ? std::max<std::int64_t>(late, -1'000'000) : late / 1000;
   }
   out.stamp_ns = now_ns;
   out.seq = seq_++;
@@ -120,6 +120,7 @@ bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::u
       if (saturated_value(s.channel[c])) out.flags |= kFrameSaturated;
     }
   }
+  lost_samples_ += lost_samples;
   next_index_ += 2;
   last_char_ = ch;
   ++packets_;
@@ -188,10 +189,36 @@ bool MyoLink::pop_tx(bgapi::Bytes& out) noexcept {
 }
 
 void MyoLink::feed(std::span<const std::uint8_t> bytes, std::int64_t now_ns) noexcept {
+  // How many packets complete in this read (on a copy of the decoder): all but the last
+  // waited in a buffer, so their arrival time is unknown.
+  bgapi::Decoder probe = rx_;
+  std::size_t total = 0;
   for (auto b : bytes) {
-    if (rx_.push(b, rx_packet_)) handle(rx_packet_, now_ns);
+    if (probe.push(b, rx_packet_)) ++total;
   }
+  std::size_t k = 0;
+  for (auto b : bytes) {
+    if (rx_.push(b, rx_packet_)) {
+      arrival_known_ = ++k == total;
+      handle(rx_packet_, now_ns);
+    }
+  }
+  arrival_known_ = true;
   tick(now_ns);
+}
+
+void MyoLink::transport_lost(std::int64_t now_ns) noexcept {
+  rx_.reset();
+  tx_count_ = 0;
+  tx_head_ = 0;
+  awaiting_ = false;
+  write_in_flight_ = false;
+  connected_ = false;
+  decoder_.restart();
+  state_ = LinkState::kIdle;
+  rate_window_start_ = now_ns;
+  rate_window_samples_ = 0;
+  measured_rate_hz_ = 0;
 }
 
 void MyoLink::start_scan(std::int64_t now_ns) {
@@ -354,7 +381,7 @@ void MyoLink::handle(const bgapi::Packet& p, std::int64_t now_ns) noexcept {
       return;
     }
     EmgFrame f;
-    if (decoder_.decode(v->handle, {v->value.data(), v->length}, now_ns, f)) {
+    if (decoder_.decode(v->handle, {v->value.data(), v->length}, now_ns, f, arrival_known_)) {
       last_emg_ns_ = now_ns;
       rate_window_samples_ += f.count;
       ever_streamed_ = true;
@@ -432,7 +459,7 @@ EmgSourceStatus MyoLink::status() const {
   s.battery_percent = battery_;
   s.measured_rate_hz = measured_rate_hz_;
   s.samples_received = 2 * decoder_.packets();
-  s.samples_lost = 2 * decoder_.lost_packets();
+  s.samples_lost = decoder_.lost_samples();
   s.reconnects = reconnects_;
   s.detail = to_string(state_);
   return s;

@@ -84,16 +84,19 @@ class EmgNotificationDecoder {
   // handle: one of kEmgHandles; value: 16 bytes. Returns false (and leaves `out`) if the
   // packet is not an EMG notification of the expected size.
   bool decode(std::uint16_t handle, std::span<const std::uint8_t> value, std::int64_t now_ns,
-              EmgFrame& out) noexcept;
+              EmgFrame& out, bool arrival_known = true) noexcept;
   std::uint64_t packets() const { return packets_; }
   std::uint64_t lost_packets() const { return lost_packets_; }
+  // Samples lost: 2 per lost packet, and after a reconnection the clock's estimate
+  // (which may be odd).
+  std::uint64_t lost_samples() const { return lost_samples_; }
   std::uint64_t samples() const { return next_index_; }
 
  private:
   bool have_stream_ = false, ever_ = false;
   int last_char_ = -1;
   std::int64_t origin_ns_ = 0;
-  std::uint64_t next_index_ = 0, packets_ = 0, lost_packets_ = 0, seq_ = 0;
+  std::uint64_t next_index_ = 0, packets_ = 0, lost_packets_ = 0, lost_samples_ = 0, seq_ = 0;
 };
 
 struct MyoLinkParams {
@@ -127,8 +130,15 @@ class MyoLink final : public EmgSource {
   // Begins the sequence at `now_ns` (disconnect 0..2 first).
   void start(std::int64_t now_ns);
 
-  // Bytes received from the dongle; complete packets are handled at once.
+  // Bytes received from the dongle (one read of the serial port); complete packets are
+  // handled at once. Only the last packet of a read counts as having arrived at now_ns
+  // (EmgNotificationDecoder: the others were buffered).
   void feed(std::span<const std::uint8_t> bytes, std::int64_t now_ns) noexcept;
+  // The serial port went away (unplugged dongle): forgets the connection, the pending
+  // writes and any partial packet, and waits idle; start() again once the port is back
+  // (the whole sequence, since the dongle may have been reset). Counts as a reconnect
+  // when the stream comes back, and the samples missed meanwhile as lost.
+  void transport_lost(std::int64_t now_ns) noexcept;
   // One decoded packet (what feed() calls; tests may call it directly).
   void handle(const bgapi::Packet& p, std::int64_t now_ns) noexcept;
   // Timeouts, pacing, backoff. feed() and poll() call it too.
@@ -165,6 +175,7 @@ class MyoLink final : public EmgSource {
   LinkState state_ = LinkState::kIdle;
   bgapi::Decoder rx_;
   bgapi::Packet rx_packet_;
+  bool arrival_known_ = true;  // the packet being handled is the last of its read
   // Outgoing packets (ring).
   std::array<bgapi::Bytes, 16> tx_{};
   std::size_t tx_head_ = 0, tx_count_ = 0;
