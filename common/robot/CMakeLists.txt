@@ -9,7 +9,8 @@ add_library(avf_robot STATIC
   src/hierarchical_controller.cpp
   src/force_estimator.cpp
   src/safety_stage.cpp
-  src/sim_plant.cpp)
+  src/sim_plant.cpp
+  src/driver.cpp)
 target_include_directories(avf_robot PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # KDL's and urdfdom's headers appear in our public headers (chain, JointInfo).

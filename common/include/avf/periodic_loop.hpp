@@ -55,6 +55,9 @@ class PeriodicLoop {
   void start();               // first deadline = now + period
   // Sleeps until the next deadline; returns the deadline it woke for.
   std::int64_t wait_next();
+  // A tick of a free-running loop (robot-driver in lockstep): counted at the current time
+  // with no deadline and no sleep, so the heartbeat still shows the tick rate.
+  std::int64_t mark_tick();
   std::int64_t period_ns() const { return period_ns_; }
   std::int64_t next_deadline_ns() const { return next_deadline_ns_; }
 
@@ -63,6 +66,8 @@ class PeriodicLoop {
   LoopStatistics::Snapshot peek() const;
 
  private:
+  void record(std::int64_t deadline, std::int64_t now, std::uint64_t skipped);
+
   std::int64_t period_ns_;
   std::int64_t next_deadline_ns_ = 0;
   LoopStatistics stats_;

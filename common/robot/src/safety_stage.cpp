@@ -1,5 +1,6 @@
 #include "avf/robot/safety_stage.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -11,6 +12,8 @@ void SafetyParams::declare(config::Section& s) {
   s.number("f_max", f_max, {.min = 0.0, .max = 100.0, .min_exclusive = true}, "N",
            "saturation of |f_ve| at the tip");
   s.number("f_rate_max", f_rate_max, positive, "N/s", "saturation of |d f_ve / dt|");
+  s.number("release_time_s", release_time_s, {.min = 0.0, .max = 1.0, .min_exclusive = true}, "s",
+           "without enable (pedal released, safe mode) f_ve reaches zero within this time");
   s.number("tau_scale", tau_scale, {.min = 0.0, .max = 1.0, .min_exclusive = true}, "",
            "joint torque limit as a fraction of the URDF effort limit");
   s.number("position_margin", position_margin, {.min = 0.0, .max = 0.5}, "rad or m",
@@ -26,6 +29,7 @@ std::vector<config::Issue> SafetyParams::validate() const {
   };
   check(std::isfinite(f_max) && f_max > 0, "f_max", "must be finite and > 0", f_max);
   check(std::isfinite(f_rate_max) && f_rate_max > 0, "f_rate_max", "must be finite and > 0", f_rate_max);
+  check(release_time_s > 0 && release_time_s <= 1, "release_time_s", "must be in (0, 1] s", release_time_s);
   check(tau_scale > 0 && tau_scale <= 1, "tau_scale", "must be in (0, 1]", tau_scale);
   check(position_margin >= 0 && position_margin <= 0.5, "position_margin", "must be in [0, 0.5]",
         position_margin);
@@ -68,7 +72,10 @@ Eigen::Vector3d SafetyStage::limit_force(const Eigen::Vector3d& f_wanted_base, b
     flags |= kForceSaturated;
     ++counters_.force_saturated;
   }
-  const double step_max = p_.f_rate_max * ((dt > 0 && std::isfinite(dt)) ? dt : 0.0);
+  // Releasing (no enable) is never slower than f_max / release_time_s: from any force
+  // within the saturation, zero is reached within release_time_s.
+  const double rate = enable ? p_.f_rate_max : std::max(p_.f_rate_max, p_.f_max / p_.release_time_s);
+  const double step_max = rate * ((dt > 0 && std::isfinite(dt)) ? dt : 0.0);
   const Eigen::Vector3d step = target - f_last_;
   const double s = step.norm();
   if (s > step_max) {

@@ -1,5 +1,6 @@
 #include "avf/robot/sim_plant.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -20,8 +21,9 @@ void DrawingPlaneParams::declare(config::Section& s) {
            "regularisation velocity of the friction law");
 }
 
-void SimParams::declare(config::Section& s) {
-  s.number("period_s", period_s, {.min = 1e-5, .max = 0.01}, "s", "control period (one step)");
+void SimParams::declare(config::Section& s, bool with_period) {
+  if (with_period)
+    s.number("period_s", period_s, {.min = 1e-5, .max = 0.01}, "s", "control period (one step)");
   s.integer("substeps", substeps, {.min = 1, .max = 100}, "", "integration steps per period");
   s.string("integrator", integrator, "integration scheme", {"rk4", "semi_implicit"});
   s.number("friction_velocity", friction_velocity, {.min = 0.0, .max = 1.0, .min_exclusive = true},
@@ -82,7 +84,8 @@ void SimPlant::configure(RobotModel model, const SimParams& params) {
   reset();
 }
 
-void SimPlant::reset(const VectorJ& q, const VectorJ& qd) {
+void SimPlant::reset(const VectorJ& q_in, const VectorJ& qd_in) {
+  const VectorJ q = q_in, qd = qd_in;  // the arguments may alias s_ (reset(state().q, ...))
   s_ = SimState{};
   s_.q = q;
   s_.qd = qd;
@@ -202,6 +205,8 @@ bool SimBackend::read(BackendState& state) {
   state.q = s.q;
   state.qd = s.qd;
   state.tau_measured = s.tau_measured;
+  state.in_contact = s.in_contact;
+  state.contact_force = std::max(0.0, s.f_plane_base.dot(plant_.plane_normal()));
   return true;
 }
 

@@ -68,13 +68,23 @@ std::int64_t PeriodicLoop::wait_next() {
     skipped = static_cast<std::uint64_t>(k);
     next_deadline_ns_ += k * period_ns_;
   }
+  record(deadline, now, skipped);
+  return deadline;
+}
+
+std::int64_t PeriodicLoop::mark_tick() {
+  const std::int64_t now = monotonic_ns();
+  record(now, now, 0);
+  return now;
+}
+
+void PeriodicLoop::record(std::int64_t deadline, std::int64_t now, std::uint64_t skipped) {
   if (reset_requested_.exchange(false)) stats_.reset_window();
   stats_.record(deadline, now, skipped);
   if (mutex_.try_lock()) {  // never block the loop on the heartbeat reader
     published_ = stats_.snapshot();
     mutex_.unlock();
   }
-  return deadline;
 }
 
 LoopStatistics::Snapshot PeriodicLoop::take_window() {

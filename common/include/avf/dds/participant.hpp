@@ -121,9 +121,16 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   Reader& operator=(const Reader&) = delete;
 
   std::uint64_t received() const { return received_.load(std::memory_order_relaxed); }
+  // Writers currently matched (kept by the listener: lock-free to read from any thread).
+  std::size_t matched_writers() const { return matched_.load(std::memory_order_acquire); }
   eprosima::fastdds::dds::DataReader& raw() { return *reader_; }
 
  private:
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
+    matched_.store(static_cast<std::size_t>(status.current_count), std::memory_order_release);
+  }
+
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     eprosima::fastdds::dds::SampleInfo info;
     while (reader->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
@@ -137,6 +144,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   Callback on_sample_;
   T sample_;  // constructed once: a generated type's constructor is not free
   std::atomic<std::uint64_t> received_{0};
+  std::atomic<std::size_t> matched_{0};
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
 };
 

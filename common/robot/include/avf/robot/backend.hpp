@@ -23,6 +23,10 @@ struct BackendState {
   VectorJ q = VectorJ::Zero();      // [rad; m]
   VectorJ qd = VectorJ::Zero();     // [rad/s; m/s]
   VectorJ tau_measured = VectorJ::Zero();  // link-side joint torque sensors [N*m; N]
+  // A surface sensor, if the setup has one (the simulation does): the tip touches the
+  // drawing surface, and the surface's normal force on it [N]. Others leave false / 0.
+  bool in_contact = false;
+  double contact_force = 0;
 };
 
 class Backend {

@@ -4,7 +4,9 @@
 //   limit_force():  the virtual-fixture force f_ve [N, base frame] from the fixture
 //                   command: non-finite -> rejected (the last accepted force is held and
 //                   ramps with the rate limit), |f| saturated at f_max, |df/dt| at
-//                   f_rate_max; enable == false (pedal released, safe mode) ramps to 0.
+//                   f_rate_max; enable == false (pedal released, safe mode) ramps to 0
+//                   within release_time_s (the rate limit is raised to f_max /
+//                   release_time_s if that is faster).
 //   limit_torque(): the controller's joint torques: non-finite -> the fallback (gravity
 //                   compensation if finite, else zero), then per-joint saturation at
 //                   tau_max; joint positions within margin of a limit and joint speeds
@@ -27,6 +29,7 @@ namespace avf::robot {
 struct SafetyParams {
   double f_max = 20.0;          // |f_ve| [N]
   double f_rate_max = 500.0;    // |d f_ve / dt| [N/s]
+  double release_time_s = 0.05; // enable == false: f_ve reaches zero within this time [s]
   double tau_scale = 1.0;       // tau_max = tau_scale * URDF effort limit
   double position_margin = 0.05;  // flag this close to a position limit [rad or m]
   double velocity_scale = 1.0;  // flag above velocity_scale * URDF velocity limit
@@ -67,6 +70,7 @@ class SafetyStage {
 
   const SafetyCounters& counters() const { return counters_; }
   const VectorJ& tau_max() const { return tau_max_; }
+  const VectorJ& qd_max() const { return qd_max_; }  // velocity_scale * URDF limit
 
  private:
   SafetyParams p_;

@@ -31,7 +31,7 @@ namespace avf::robot {
 
 struct DrawingPlaneParams {
   bool enabled = true;
-  double point[3] = {0.55, 0.0, 0.05};  // a point of the plane, base frame [m]
+  double point[3] = {0.50, 0.0, 0.05};  // a point of the plane, base frame [m] (under the start tip)
   double normal[3] = {0.0, 0.0, 1.0};   // outward normal (the side the tool comes from)
   double stiffness = 5000.0;    // [N/m]
   double damping = 20.0;        // [N*s/m], only while pressing
@@ -54,7 +54,8 @@ struct SimParams {
   double initial_q[kDof] = {0.0, 0.3317, 0.0, 1.288, 0.0, 1.5219, 0.0, 0.05};  // tool vertical, tip 1 cm above the plane
   DrawingPlaneParams plane;
 
-  void declare(config::Section& s);
+  // with_period = false: the owner sets period_s (robot-driver: its own control period).
+  void declare(config::Section& s, bool with_period = true);
   std::vector<config::Issue> validate() const;
 };
 
@@ -98,6 +99,7 @@ class SimPlant {
   bool step(const VectorJ& tau_motor) { return step(tau_motor, p_.period_s); }
 
   const SimState& state() const { return s_; }
+  const Eigen::Vector3d& plane_normal() const { return plane_normal_; }  // unit
 
  private:
   struct Tip {

@@ -1,0 +1,287 @@
+// The robot-driver tick (avf::robot::Driver) on the simulation backend: watchdog and safe
+// mode, command rejection, enable (pedal), faults, determinism. Fault injection through
+// the command stream and a backend wrapper; every written torque is checked finite.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "avf/robot/driver.hpp"
+#include "avf/robot/sim_plant.hpp"
+
+namespace avf::robot {
+namespace {
+
+ModelParams miro() {
+  ModelParams p;
+  p.urdf = AVF_ROBOT_URDF;
+  return p;
+}
+
+// Passes through to the simulation; can refuse reads, and records every torque written.
+class RecordingBackend final : public Backend {
+ public:
+  explicit RecordingBackend(SimPlant& plant) : sim_(plant) {}
+  const char* name() const override { return "recording-sim"; }
+  bool read(BackendState& s) override { return fail_reads ? false : sim_.read(s); }
+  bool write(const VectorJ& tau) override {
+    if (!tau.allFinite()) ++non_finite_writes;
+    last_tau = tau;
+    return sim_.write(tau);
+  }
+  bool fail_reads = false;
+  int non_finite_writes = 0;
+  VectorJ last_tau = VectorJ::Zero();
+
+ private:
+  SimBackend sim_;
+};
+
+struct DriverTest : ::testing::Test {
+  SimPlant plant;
+  RecordingBackend backend{plant};
+  Driver driver;
+  DriverParams params;
+  std::uint64_t seq = 0;
+
+  void SetUp() override {
+    params.model = miro();
+    SimParams sim;
+    sim.period_s = params.period_s;
+    sim.torque_noise = 0.0;
+    sim.plane.enabled = false;
+    plant.configure(miro(), sim);
+    plant.reset();
+  }
+  void start() {
+    driver.configure(params, backend);
+    ASSERT_EQ(driver.start(), "");
+  }
+  FixtureInput command(const Eigen::Vector3d& f, bool engaged = true) const {
+    return {.received = true, .seq = seq, .f_ve = f, .engaged = engaged};
+  }
+  // One tick; `cmd` null: no command arrived for this tick.
+  void tick(const FixtureInput* cmd, bool enable = true) {
+    driver.sense(seq);
+    driver.act(cmd ? *cmd : FixtureInput{}, enable);
+    ++seq;
+  }
+  void ticks(int n, const Eigen::Vector3d* f, bool enable = true) {
+    for (int i = 0; i < n; ++i) {
+      if (f) {
+        const FixtureInput c = command(*f);
+        tick(&c, enable);
+      } else {
+        tick(nullptr, enable);
+      }
+    }
+  }
+  Eigen::Vector3d applied() const { return driver.snapshot().applied_f_ve; }
+};
+
+TEST_F(DriverTest, StartsOnlyWithTheToolInTheTrocar) {
+  params.trocar_point[0] = 0.55;  // 5 cm beside the vertical tool
+  driver.configure(params, backend);
+  const std::string why = driver.start();
+  EXPECT_NE(why.find("50.2 mm from the trocar point"), std::string::npos) << why;
+  params.trocar_point[0] = 0.50;
+  driver.configure(params, backend);
+  EXPECT_EQ(driver.start(), "");
+}
+
+TEST_F(DriverTest, FreshCommandsAreRenderedAfterTheRateLimit) {
+  start();
+  const Eigen::Vector3d f(3.0, 0.0, 0.0);
+  ticks(1, &f);
+  // First tick: limited to f_rate_max * dt = 0.5 N.
+  EXPECT_NEAR(applied().norm(), params.safety.f_rate_max * params.period_s, 1e-12);
+  ticks(20, &f);
+  EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12);
+  EXPECT_EQ(driver.mode(), DriverMode::kActive);
+  EXPECT_EQ(driver.counters().missed_commands, 0u);
+  // The snapshot published at the next sense() carries the mode and force.
+  driver.sense(seq);
+  EXPECT_EQ(driver.snapshot().mode, DriverMode::kActive);
+  EXPECT_TRUE(driver.snapshot().enabled);
+  EXPECT_NEAR((driver.snapshot().applied_f_ve - f).norm(), 0.0, 1e-12);
+}
+
+TEST_F(DriverTest, WatchdogEntersSafeModeRampsTheForceAwayAndRecovers) {
+  params.missed_ticks_to_safe = 20;
+  params.safety.release_time_s = 0.05;
+  start();
+  const Eigen::Vector3d f(0.0, 4.0, 0.0);
+  ticks(100, &f);
+  ASSERT_NEAR((applied() - f).norm(), 0.0, 1e-12);
+
+  // Commands stop. Until safe mode, the last valid force is held.
+  ticks(19, nullptr);
+  EXPECT_NE(driver.mode(), DriverMode::kSafe);
+  EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12);
+  ticks(1, nullptr);
+  EXPECT_EQ(driver.mode(), DriverMode::kSafe);
+  EXPECT_EQ(driver.counters().safe_mode_entries, 1u);
+  // Within release_time_s (50 ticks) the force is zero, and it only decreases.
+  double previous = applied().norm();
+  int zero_after = -1;
+  for (int i = 0; i < 60; ++i) {
+    ticks(1, nullptr);
+    const double n = applied().norm();
+    EXPECT_LE(n, previous + 1e-12);
+    previous = n;
+    if (zero_after < 0 && n == 0.0) zero_after = i + 1;
+  }
+  ASSERT_GT(zero_after, 0);
+  EXPECT_LE(zero_after, 50);
+  // The trocar is still held: the shaft stays on the trocar point.
+  EXPECT_LT(driver.snapshot().trocar_error.norm(), 0.002);
+  EXPECT_EQ(driver.counters().missed_commands, 80u);
+
+  // Commands return: the first fresh one leaves safe mode, the force ramps back.
+  ticks(1, &f);
+  EXPECT_EQ(driver.mode(), DriverMode::kActive);
+  ticks(30, &f);
+  EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12);
+  EXPECT_EQ(driver.counters().safe_mode_entries, 1u);
+  EXPECT_EQ(backend.non_finite_writes, 0);
+}
+
+TEST_F(DriverTest, CommandsWithNaNOrAbsurdForcesAreRejectedAndCounted) {
+  params.max_fixture_force = 50.0;
+  start();
+  const Eigen::Vector3d f(2.0, 0.0, 0.0);
+  ticks(20, &f);
+  const Eigen::Vector3d bad[] = {{std::nan(""), 0.0, 0.0},
+                                 {0.0, std::numeric_limits<double>::infinity(), 0.0},
+                                 {0.0, 0.0, 1e6},
+                                 {40.0, 40.0, 0.0}};  // |f| = 56.6 N > 50
+  for (const auto& b : bad) {
+    const FixtureInput c = command(b);
+    tick(&c);
+    EXPECT_TRUE(applied().allFinite());
+    EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12) << "a rejected command must not change the force";
+  }
+  EXPECT_EQ(driver.counters().rejected_commands, 4u);
+  EXPECT_EQ(driver.counters().missed_commands, 4u);
+  // A large but acceptable command is saturated at safety.f_max, never beyond.
+  const Eigen::Vector3d big(0.0, 45.0, 0.0);
+  ticks(200, &big);
+  EXPECT_NEAR(applied().norm(), params.safety.f_max, 1e-9);
+  EXPECT_EQ(driver.counters().rejected_commands, 4u);
+  EXPECT_EQ(backend.non_finite_writes, 0);
+}
+
+TEST_F(DriverTest, ReleasingTheEnableRampsTheForceToZeroAndKeepsTheTrocar) {
+  start();
+  const Eigen::Vector3d f(0.0, 0.0, -3.0);
+  ticks(50, &f);
+  ASSERT_NEAR((applied() - f).norm(), 0.0, 1e-12);
+  ticks(1, &f, false);
+  EXPECT_EQ(driver.mode(), DriverMode::kIdle);
+  ticks(49, &f, false);
+  EXPECT_EQ(applied().norm(), 0.0);
+  ticks(500, &f, false);
+  EXPECT_LT(driver.snapshot().trocar_error.norm(), 0.002);
+  EXPECT_EQ(driver.counters().missed_commands, 0u);
+  // No command has ever been valid: nothing is rendered even with the enable held.
+  Driver fresh;
+  fresh.configure(params, backend);
+  ASSERT_EQ(fresh.start(), "");
+  fresh.sense(0);
+  fresh.act(FixtureInput{}, true);
+  EXPECT_EQ(fresh.snapshot().applied_f_ve.norm(), 0.0);
+}
+
+TEST_F(DriverTest, TooFastAJointIsAFaultWithGravityAndDampingOnly) {
+  params.fault_clear_s = 0.1;
+  start();
+  const Eigen::Vector3d f(1.0, 0.0, 0.0);
+  ticks(10, &f);
+  // Inject a wrist-roll speed of 3 rad/s (limit 2.3 rad/s): the tool turns about its own
+  // axis and stays in the trocar.
+  VectorJ qd = VectorJ::Zero();
+  qd(6) = 3.0;
+  plant.reset(plant.state().q, qd);
+  ticks(1, &f);
+  EXPECT_EQ(driver.mode(), DriverMode::kFault);
+  EXPECT_EQ(driver.counters().fault_entries, 1u);
+  EXPECT_EQ(applied().norm(), 0.0);
+  // tau = g(q) - rate M(q) qd at the state of that tick (within the torque limits).
+  const Kinematics& k = driver.kinematics();
+  const VectorJ expected = k.g - params.fault_damping_rate * (k.M * k.qd);
+  EXPECT_NEAR((backend.last_tau - expected).cwiseAbs().maxCoeff(), 0.0, 1e-9);
+  // The braking stops the arm: speeds decay at about fault_damping_rate (10/s).
+  ticks(500, &f, true);
+  EXPECT_LT(driver.kinematics().qd.cwiseAbs().maxCoeff(), 3.0 * std::exp(-10.0 * 0.5) * 2.0);
+  // The fault stays while the enable is held, and clears once it is released.
+  EXPECT_EQ(driver.mode(), DriverMode::kFault);
+  ticks(1, &f, false);
+  EXPECT_EQ(driver.mode(), DriverMode::kIdle);
+  // Back in control: the trocar holds and the fixture force returns with the enable.
+  ticks(300, &f, true);
+  EXPECT_EQ(driver.mode(), DriverMode::kActive);
+  EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12);
+  EXPECT_LT(driver.snapshot().trocar_error.norm(), 0.002);
+  EXPECT_EQ(driver.counters().fault_entries, 1u);
+  EXPECT_EQ(backend.non_finite_writes, 0);
+}
+
+TEST_F(DriverTest, AFaultThatMovedTheToolOutOfTheTrocarDoesNotClear) {
+  params.fault_clear_s = 0.1;
+  start();
+  // Joint 1 at 3 rad/s (limit 1.7): the arm swings the tool sideways before it stops.
+  VectorJ qd = VectorJ::Zero();
+  qd(0) = 3.0;
+  plant.reset(plant.state().q, qd);
+  ticks(1000, nullptr, false);
+  EXPECT_EQ(driver.mode(), DriverMode::kFault);
+  EXPECT_GT(driver.trocar_miss(driver.trocar_point()), params.trocar_max_start_error);
+  EXPECT_LT(driver.kinematics().qd.cwiseAbs().maxCoeff(), 0.01);
+  EXPECT_EQ(driver.counters().fault_entries, 1u);
+  EXPECT_EQ(backend.non_finite_writes, 0);
+}
+
+TEST_F(DriverTest, ABackendThatStopsAnsweringIsAFault) {
+  params.backend_failures_to_fault = 5;
+  start();
+  const Eigen::Vector3d f(1.0, 0.0, 0.0);
+  ticks(10, &f);
+  backend.fail_reads = true;
+  ticks(4, &f);
+  EXPECT_NE(driver.mode(), DriverMode::kFault);
+  ticks(1, &f);
+  EXPECT_EQ(driver.mode(), DriverMode::kFault);
+  EXPECT_EQ(driver.counters().backend_read_failures, 5u);
+  EXPECT_EQ(applied().norm(), 0.0);
+  backend.fail_reads = false;
+  ticks(10, &f, false);
+  EXPECT_EQ(backend.non_finite_writes, 0);
+}
+
+TEST_F(DriverTest, SameInputsGiveTheSameTrajectory) {
+  // The property lockstep and real-time runs rely on: no wall clock inside.
+  auto run = [this](std::vector<double>& out) {
+    plant.reset();
+    plant.set_hand_wrench(Eigen::Vector3d(0.0, 0.0, 0.0));
+    Driver d;
+    d.configure(params, backend);
+    ASSERT_EQ(d.start(), "");
+    for (std::uint64_t s = 0; s < 500; ++s) {
+      d.sense(s);
+      plant.set_hand_wrench(Eigen::Vector3d(2.0 * std::sin(0.01 * static_cast<double>(s)), 1.0, 0.0));
+      const Eigen::Vector3d f = -200.0 * (d.snapshot().tip - Eigen::Vector3d(0.50, 0.0, 0.06));
+      d.act({.received = (s % 7) != 3, .seq = s, .f_ve = f, .engaged = true}, true);
+      for (int i = 0; i < 3; ++i) out.push_back(d.snapshot().tip(i));
+    }
+  };
+  std::vector<double> a, b;
+  run(a);
+  run(b);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << i;
+  // And the hand actually moved the tool (the check is not vacuous).
+  EXPECT_GT(std::abs(a[a.size() - 2] - a[1]), 1e-3);
+}
+
+}  // namespace
+}  // namespace avf::robot
