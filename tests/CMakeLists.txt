@@ -65,6 +65,13 @@ add_test(NAME fixture_controller_e2e
           $<TARGET_FILE:fixture_controller_e2e> ${PROJECT_SOURCE_DIR}/configs/qos/avf_qos.xml)
 set_tests_properties(fixture_controller_e2e PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=141")
 
+# path-server with real processes: a demonstration recorded in simulation, restart
+# republishing the same active path, a late fixture-controller receiving it.
+add_test(NAME path_server_wiring
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/path_server_wiring_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(path_server_wiring PROPERTIES LABELS wiring TIMEOUT 300 ENVIRONMENT "AVF_DOMAIN_ID=152")
+
 add_test(NAME vfctl_offline_fit_and_replay
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vfctl_offline_test.sh $<TARGET_FILE:avf-vfctl>)
 set_tests_properties(vfctl_offline_fit_and_replay PROPERTIES LABELS unit TIMEOUT 60)

@@ -22,7 +22,7 @@ struct Params {
   std::string clock = "realtime";
   double command_wait_fraction = 0.5;
   double lockstep_timeout_s = 0.1;
-  double wait_for_peers_s = 5.0;
+  double wait_for_peers_s = 0.0;
   std::int64_t stop_after_ticks = 0;
   std::string enable_source = "pedal";
   double pedal_timeout_s = 1.0;
@@ -48,7 +48,8 @@ struct Params {
                "lockstep: wall-clock wait for this tick's command before the tick counts it missed");
       s.number("wait_for_peers_s", wait_for_peers_s, {.min = 0.0, .max = 600.0}, "s",
                "before the first tick, wait up to this long for a fixture-command publisher and a "
-               "robot-state subscriber (so a run starts with its peers; 0: start at once)");
+               "robot-state subscriber and handshake tick 0 with them (scripted and lockstep runs start "
+               "with their peers; the backend is not stepped meanwhile, so keep 0 on a real robot)");
       s.integer("stop_after_ticks", stop_after_ticks, {.min = 0}, "ticks",
                 "stop (exit 0) after this many ticks, logging the final counters (scripted runs; 0: never)");
       s.string("enable_source", enable_source,

@@ -14,7 +14,7 @@ trap 'rm -rf "$tmp"' EXIT
 cat > "$tmp/lockstep.json" <<JSON
 {"dds": {"profiles_file": "$FASTDDS_DEFAULT_PROFILES_FILE"},
  "robot_driver": {"clock": "lockstep", "stop_after_ticks": $ticks, "enable_source": "always",
-                  "model": {"urdf": "$root/configs/robot/miro_like.urdf"}}}
+                  "wait_for_peers_s": 20, "model": {"urdf": "$root/configs/robot/miro_like.urdf"}}}
 JSON
 "$build/bin/driver_responder" --ticks "$ticks" --timeout 600 > "$tmp/out" &
 rpid=$!

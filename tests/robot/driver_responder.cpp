@@ -7,9 +7,14 @@
 //
 // usage: driver_responder --ticks N [--out FILE.csv] [--silent FROM:TO] [--nan-at K,K,...]
 //                         [--huge-at K,...] [--no-wrench] [--timeout S] [--replay-missed FILE.csv]
+// --circle R,T: instead of the scripted push, a stiff hand (2000 N/m, 60 N*s/m) leads the
+//   tip around a horizontal circle of radius R [m] and period T [s] of simulated time,
+//   starting at the first tip position (the circle's centre is R to its -x side), with
+//   zero fixture force: a kinesthetic demonstration along a known curve.
 // --replay-missed: stay silent (command and/or wrench) exactly at the ticks where the run
 // recorded in FILE.csv missed them (its missed_inputs column), to reproduce that run.
 // Prints "ticks T wall_s W rate_hz R" and exits 0 once state N-1 was answered.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -60,6 +65,7 @@ int main(int argc, char** argv) {
   std::uint64_t silent_from = 0, silent_to = 0;
   std::set<std::uint64_t> nan_at, huge_at, quiet_command, quiet_wrench;
   bool wrench = true;
+  double circle_r = 0, circle_T = 0;
   double timeout_s = 120;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -81,6 +87,15 @@ int main(int argc, char** argv) {
     else if (a == "--huge-at") huge_at = parse_list(next());
     else if (a == "--no-wrench") wrench = false;
     else if (a == "--timeout") timeout_s = std::stod(next());
+    else if (a == "--circle") {
+      const std::string v = next();
+      circle_r = std::stod(v.substr(0, v.find(',')));
+      circle_T = std::stod(v.substr(v.find(',') + 1));
+      if (!(circle_r > 0 && circle_T > 0)) {
+        std::cerr << "driver_responder: --circle needs R > 0 and T > 0\n";
+        return 2;
+      }
+    }
     else if (a == "--replay-missed") {
       std::ifstream in(next());
       std::string line;
@@ -130,7 +145,19 @@ int main(int argc, char** argv) {
       const double t = 1e-3 * static_cast<double>(k);
       hw.stamp_ns(s.stamp_ns());
       hw.seq(k);
-      hw.force({2.0 * std::sin(2.0 * M_PI * 0.5 * t), 2.0 * (1.0 - std::cos(2.0 * M_PI * 0.5 * t)), 0.0});
+      if (circle_r > 0) {
+        // Angular speed ramps up over the first second, then 2 pi / T.
+        const double w = 2.0 * M_PI / circle_T;
+        const double phase = t < 1.0 ? 0.5 * w * t * t : w * (t - 0.5);
+        double f[3];
+        const double target[3] = {origin[0] - circle_r + circle_r * std::cos(phase),
+                                  origin[1] + circle_r * std::sin(phase), origin[2]};
+        for (std::size_t i = 0; i < 3; ++i)
+          f[i] = 2000.0 * (target[i] - s.tip_position()[i]) - 60.0 * s.tip_velocity()[i];
+        hw.force({f[0], f[1], f[2]});
+      } else {
+        hw.force({2.0 * std::sin(2.0 * M_PI * 0.5 * t), 2.0 * (1.0 - std::cos(2.0 * M_PI * 0.5 * t)), 0.0});
+      }
       hw.torque({0.0, 0.0, 0.0});
       wrench_writer.write(hw);
     }
@@ -139,7 +166,8 @@ int main(int argc, char** argv) {
       cmd.seq(k);
       cmd.engaged(true);
       cmd.path_version(1);
-      for (std::size_t i = 0; i < 3; ++i) cmd.f_ve()[i] = -300.0 * (s.tip_position()[i] - origin[i]);
+      for (std::size_t i = 0; i < 3; ++i)
+        cmd.f_ve()[i] = circle_r > 0 ? 0.0 : -300.0 * (s.tip_position()[i] - origin[i]);
       if (nan_at.count(k)) cmd.f_ve()[0] = std::nan("");
       if (huge_at.count(k)) cmd.f_ve()[2] = 1e5;
       command_writer.write(cmd);
