@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <new>
 
+#include "avf/robot/driver.hpp"
 #include "closed_loop.hpp"
 
 #if !defined(__SANITIZE_ADDRESS__)
@@ -82,6 +83,7 @@ namespace {
 
 using namespace avf::robot;
 using avf::robot::testing::ClosedLoop;
+using avf::robot::testing::miro_params;
 
 TEST(RobotAllocation, TheCounterSeesAllocations) {
   Counting c;
@@ -127,6 +129,45 @@ TEST(RobotAllocation, SemiImplicitStepAndSafetyFallbacksAllocateNothing) {
     n = c.count();
   }
   EXPECT_EQ(n, 0);
+}
+
+TEST(RobotAllocation, TheDriverTickAllocatesNothingInAnyMode) {
+  // robot-driver's sense()/act() through watchdog, SAFE, IDLE, rejected commands and a
+  // FAULT (injected joint speed), on the simulation backend.
+  SimPlant plant;
+  plant.configure(miro_params(), SimParams{});
+  plant.reset();
+  SimBackend backend(plant);
+  DriverParams p;
+  p.model = miro_params();
+  p.fault_clear_s = 0.05;
+  Driver d;
+  d.configure(p, backend);
+  ASSERT_EQ(d.start(), "");
+  std::uint64_t seq = 0;
+  auto tick = [&](bool cmd, const Eigen::Vector3d& f, bool enable) {
+    d.sense(seq);
+    d.act({.received = cmd, .seq = seq, .f_ve = f, .engaged = true}, enable);
+    ++seq;
+  };
+  tick(true, Eigen::Vector3d(1, 0, 0), true);  // warm-up
+  long n = 0;
+  {
+    Counting c;
+    for (int i = 0; i < 300; ++i) tick(true, Eigen::Vector3d(2, 1, -1), true);
+    for (int i = 0; i < 100; ++i) tick(false, Eigen::Vector3d::Zero(), true);   // -> SAFE
+    for (int i = 0; i < 50; ++i) tick(true, Eigen::Vector3d(std::nan(""), 0, 0), true);
+    for (int i = 0; i < 50; ++i) tick(true, Eigen::Vector3d(0, 0, 1e6), false);  // IDLE, rejected
+    VectorJ qd = VectorJ::Zero();
+    qd(6) = 3.0;
+    plant.reset(plant.state().q, qd);                                            // -> FAULT
+    for (int i = 0; i < 200; ++i) tick(true, Eigen::Vector3d(1, 0, 0), i > 150);
+    n = c.count();
+  }
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(d.counters().safe_mode_entries, 1u);
+  EXPECT_EQ(d.counters().fault_entries, 1u);
+  EXPECT_EQ(d.counters().rejected_commands, 100u);
 }
 
 }  // namespace
