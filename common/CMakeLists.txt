@@ -33,3 +33,4 @@ set_target_properties(avf_dds PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Libraries with their own folders (each a pure core, no DDS).
 add_subdirectory(robot)   # avf_robot: URDF -> KDL model, hierarchical controller, simulation plant
 add_subdirectory(emg)     # avf_emg: EMG processing, calibration, clutch decision, Myo/BLED112 protocol
+add_subdirectory(logger)  # avf_logger: session databases, batch writer, gap counter, trial metrics

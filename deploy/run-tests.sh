@@ -33,7 +33,7 @@ if [ $sanitize -eq 1 ]; then
   asan=$root/build-asan
   # The gtest executables of the libraries; the allocation-counting tests replace
   # operator new and are left to the plain build.
-  unit_targets="avf_unit_tests avf_fixture_tests avf_path_server_tests avf_emg_tests avf_robot_tests"
+  unit_targets="avf_unit_tests avf_fixture_tests avf_path_server_tests avf_emg_tests avf_robot_tests avf_logger_tests"
   cmake -S "$root" -B "$asan" -DAVF_SANITIZE=ON -DAVF_WERROR=ON -DAVF_BUILD_BENCHMARKS=OFF > "$asan.configure.log"
   # shellcheck disable=SC2086
   cmake --build "$asan" -j"$(nproc)" --target $unit_targets

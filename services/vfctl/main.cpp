@@ -5,6 +5,9 @@
 //   vfctl [--domain N] echo TOPIC [--count N] [--timeout S]
 //   vfctl [--domain N] pub TOPIC JSON
 //   vfctl topics
+//   vfctl [--domain N] session start [ID] | stop
+//   vfctl [--domain N] trial start --subject S --task 1|2|3 --condition free|vf | stop [--outcome O]
+//   vfctl export SESSION --csv DIR [--sessions-dir DIR]
 #include <unistd.h>
 
 #include <fstream>
@@ -23,6 +26,7 @@
 #include "avf/dds/json.hpp"
 #include "avf/dds/participant.hpp"
 #include "avf/periodic_loop.hpp"
+#include "export.hpp"
 #include "offline.hpp"
 
 #ifndef AVF_DEFAULT_QOS_FILES
@@ -64,7 +68,15 @@ void usage(std::ostream& os) {
         "           [--smoothing M] [--table-step M]\n"
         "        fits a path to a demonstration (columns t,x,y,z,ax,ay,az), offline.\n"
         "  fixture replay --path PATH.json [--params PARAMS.json] TRAJ.csv -o OUT.csv\n"
-        "        runs the fixture law on a trajectory (t,x,y,z,vx,vy,vz,fx,fy,fz,gamma), offline.\n\n"
+        "        runs the fixture law on a trajectory (t,x,y,z,vx,vy,vz,fx,fy,fz,gamma), offline.\n"
+        "  session start [ID] | stop\n"
+        "        opens (ID, or one generated from the UTC time) or closes the experiment-logger's session.\n"
+        "  trial start --subject S --task 1|2|3 --condition free|vf\n"
+        "  trial stop [--outcome completed|aborted]\n"
+        "        starts or stops a trial; the stop answers with the trial's metrics (docs/logger.md).\n"
+        "  export SESSION --csv DIR [--sessions-dir DIR]\n"
+        "        writes one CSV per table of a session database, offline. SESSION is a database\n"
+        "        file or a session id looked up in --sessions-dir, else AVF_SESSIONS_DIR, else var/sessions.\n\n"
         "The domain is --domain, else AVF_DOMAIN_ID, else 0. The QoS profiles are --profiles,\n"
         "else FASTDDS_DEFAULT_PROFILES_FILE, else the installed configs/qos/avf_qos.xml.\n";
 }
@@ -408,6 +420,71 @@ int cmd_fixture(dds::Participant& participant, const std::vector<std::string>& a
   return kExitUsage;
 }
 
+// Session and trial commands of experiment-logger (issue 7). Arguments are checked here
+// too, so a typo is reported before anything goes over DDS.
+int cmd_session(dds::Participant& participant, const std::vector<std::string>& args) {
+  msg::SessionCommand c;
+  c.target("experiment-logger");
+  if (!args.empty() && args[0] == "start" && args.size() <= 2) {
+    c.kind(msg::COMMAND_SESSION_START);
+    if (args.size() == 2) c.text(args[1]);
+    return send_command(participant, c);
+  }
+  if (args.size() == 1 && args[0] == "stop") {
+    c.kind(msg::COMMAND_SESSION_STOP);
+    return send_command(participant, c);
+  }
+  std::cerr << "vfctl session: start [ID] | stop\n";
+  return kExitUsage;
+}
+
+int cmd_trial(dds::Participant& participant, const std::vector<std::string>& args) {
+  msg::SessionCommand c;
+  c.target("experiment-logger");
+  if (!args.empty() && args[0] == "start") {
+    std::string subject, condition;
+    int task = 0;
+    for (std::size_t i = 1; i < args.size(); i += 2) {
+      if (i + 1 >= args.size()) { std::cerr << "vfctl trial start: " << args[i] << " needs a value\n"; return kExitUsage; }
+      if (args[i] == "--subject") subject = args[i + 1];
+      else if (args[i] == "--task") {
+        const auto& t = args[i + 1];
+        if (t != "1" && t != "2" && t != "3") { std::cerr << "vfctl trial start: --task must be 1, 2 or 3 (got '" << t << "')\n"; return kExitUsage; }
+        task = t[0] - '0';
+      } else if (args[i] == "--condition") condition = args[i + 1];
+      else { std::cerr << "vfctl trial start: unknown option " << args[i] << "\n"; return kExitUsage; }
+    }
+    if (subject.empty() || task == 0 || condition.empty()) {
+      std::cerr << "vfctl trial start: --subject S --task 1|2|3 --condition free|vf are all required\n";
+      return kExitUsage;
+    }
+    if (subject.size() > 64) { std::cerr << "vfctl trial start: --subject is at most 64 characters\n"; return kExitUsage; }
+    if (condition != "free" && condition != "vf") {
+      std::cerr << "vfctl trial start: --condition must be free or vf (got '" << condition << "')\n";
+      return kExitUsage;
+    }
+    c.kind(msg::COMMAND_TRIAL_START);
+    c.subject(subject);
+    c.task(static_cast<std::uint32_t>(task));
+    c.condition(condition == "vf" ? msg::CONDITION_VF : msg::CONDITION_FREE);
+    return send_command(participant, c);
+  }
+  if (!args.empty() && args[0] == "stop") {
+    std::string outcome = "completed";
+    if (args.size() == 3 && args[1] == "--outcome") outcome = args[2];
+    else if (args.size() != 1) { std::cerr << "vfctl trial stop [--outcome completed|aborted]\n"; return kExitUsage; }
+    if (outcome != "completed" && outcome != "aborted") {
+      std::cerr << "vfctl trial stop: --outcome must be completed or aborted (got '" << outcome << "')\n";
+      return kExitUsage;
+    }
+    c.kind(msg::COMMAND_TRIAL_STOP);
+    c.text(outcome);
+    return send_command(participant, c, 60.0);  // the metrics are computed before the reply
+  }
+  std::cerr << "vfctl trial: start --subject S --task 1|2|3 --condition free|vf | stop [--outcome completed|aborted]\n";
+  return kExitUsage;
+}
+
 }  // namespace
 }  // namespace avf
 
@@ -444,6 +521,9 @@ int main(int argc, char** argv) {
   if (command == "fixture" && !rest.empty() && rest[0] == "replay") {
     return avf::vfctl::fixture_replay({rest.begin() + 1, rest.end()});
   }
+  if (command == "export") {
+    return avf::vfctl::export_session(rest);
+  }
   if (command == "topics") {
     for (const auto& t : avf::topics::kAll) std::cout << t.name << "  " << t.type << "  " << t.qos << "\n";
     return 0;
@@ -460,6 +540,8 @@ int main(int argc, char** argv) {
     if (command == "path") return avf::cmd_path(participant, rest);
     if (command == "fixture") return avf::cmd_fixture(participant, rest);
     if (command == "emg") return avf::cmd_emg(participant, rest);
+    if (command == "session") return avf::cmd_session(participant, rest);
+    if (command == "trial") return avf::cmd_trial(participant, rest);
     std::cerr << "vfctl: unknown command '" << command << "'\n";
     avf::usage(std::cerr);
     return kExitUsage;
