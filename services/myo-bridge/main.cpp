@@ -15,6 +15,7 @@ namespace {
 
 struct Params {
   std::string source = "synthetic";
+  std::string clock = "wall";
   std::filesystem::path replay_file;
   bool replay_loop = true;
   double replay_rate_scale = 1.0;
@@ -77,6 +78,11 @@ struct Params {
         m.require(myo_reopen_backoff_max_s >= myo_reopen_backoff_initial_s, "reopen_backoff_max_s",
                   "must be >= reopen_backoff_initial_s (" + std::to_string(myo_reopen_backoff_initial_s) + ")");
       });
+      s.string("clock", clock,
+               "synthetic and replay: wall (samples at 200 Hz of real time) or sim (samples at 200 Hz "
+               "of simulated time, the stamps of avf/sim/muscle_drive: a lockstep simulation faster "
+               "than real time keeps the EMG chain's delays in simulated time)",
+               {"wall", "sim"});
       s.section("replay", "replay of a recording", [this](config::Section& r) {
         r.path("file", replay_file, "EMG recording (avf CSV t,seq,ch0..ch7, or a libemg file)");
         r.boolean("loop", replay_loop, "start again at the end");
@@ -91,6 +97,7 @@ struct Params {
         y.integer("seed", seed, {.min = 0, .max = 1e15}, "", "noise seed (runs are repeatable)");
       });
       s.require(source != "replay" || !replay_file.empty(), "replay.file", "required when source is replay");
+      s.require(clock == "wall" || source != "myo", "clock", "a real armband runs on the wall clock");
     });
   }
 };
@@ -117,7 +124,7 @@ void run(ServiceContext& ctx, Params& p) {
       for (std::size_t i = 0; i < 8; ++i) sp.gains[i] = p.gains[i];
       sp.seed = static_cast<std::uint64_t>(p.seed);
       synthetic.configure(sp);
-      synthetic.start(monotonic_ns());
+      if (p.clock == "wall") synthetic.start(monotonic_ns());  // sim: at the first drive's stamp
       source = &synthetic;
       device = "synthetic";
     } else if (p.source == "myo") {
@@ -147,7 +154,7 @@ void run(ServiceContext& ctx, Params& p) {
     } else {
       replay.configure(emg::read_emg_csv(p.replay_file),
                        {.frame_samples = 2, .loop = p.replay_loop, .rate_scale = p.replay_rate_scale});
-      replay.start(monotonic_ns());
+      if (p.clock == "wall") replay.start(monotonic_ns());
       source = &replay;
       device = p.replay_file.filename().string();
     }
@@ -167,7 +174,11 @@ void run(ServiceContext& ctx, Params& p) {
   msg::MuscleDrive current;
   std::uint64_t drive_seen = 0;
   emg::ChannelVector d;
-  PeriodicLoop loop(5'000'000);  // poll at the sample period; frames come when due
+  // Poll at the sample period; frames come when due. With the sim clock, faster: the
+  // simulation may run several times faster than real time.
+  const bool sim_clock = p.clock == "sim" && p.source != "myo";
+  PeriodicLoop loop(sim_clock ? 1'000'000 : 5'000'000);
+  bool sim_started = false;
   ctx.attach_loop(&loop);
   ctx.ready(p.source == "myo" ? "myo source on " + p.myo_port : p.source + " source streaming");
   loop.start();
@@ -175,12 +186,22 @@ void run(ServiceContext& ctx, Params& p) {
   while (!ctx.stop_requested()) {
     loop.wait_next();
     ctx.alive();
-    if (drive.try_take(current, drive_seen)) {
+    const bool new_drive = drive.try_take(current, drive_seen);
+    if (new_drive) {
       for (std::size_t i = 0; i < 8; ++i) d[static_cast<int>(i)] = current.drive()[i];
       synthetic.set_drive(d);
     }
     const std::int64_t now = monotonic_ns();
-    while (source->poll(now, frame)) {
+    std::int64_t source_now = now;
+    if (sim_clock) {
+      if (new_drive && !sim_started) {
+        if (p.source == "synthetic") synthetic.start(current.stamp_ns());
+        else replay.start(current.stamp_ns());
+        sim_started = true;
+      }
+      source_now = sim_started ? current.stamp_ns() : 0;
+    }
+    while ((!sim_clock || sim_started) && source->poll(source_now, frame)) {
       out.stamp_ns(wall_clock_ns());
       out.seq(frame.seq);
       out.flags(frame.flags);
