@@ -25,7 +25,8 @@ rows = [json.loads(l) for l in open(sys.argv[1])]
 g = sum(r["gamma"] for r in rows) / len(rows)
 m = sum(r["mav"][0] for r in rows) / len(rows)
 o = sum(1 for r in rows if r["clutch_open"]) / len(rows)
-print(f"{g:.4f} {m:.3f} {o:.2f} {int(rows[-1]['calibrated'])} {int(rows[-1]['stale'])}")
+d = rows[-1]["processing_delay_s"]
+print(f"{g:.4f} {m:.3f} {o:.2f} {int(rows[-1]['calibrated'])} {int(rows[-1]['stale'])} {d:.4f}")
 PY
 }
 cat > "$tmp/myo.json" <<JSON
@@ -42,8 +43,10 @@ JSON
 vf status --expect myo-bridge,intent-estimator --wait 15 > /dev/null || fail "services not up"
 
 drive 0; sleep 1
-read -r g0 m0 o0 c0 s0 <<<"$(sample 40)"
-echo "rest, uncalibrated: gamma $g0, MAV[0] $m0, clutch open $o0, calibrated $c0"
+read -r g0 m0 o0 c0 s0 d0 <<<"$(sample 40)"
+echo "rest, uncalibrated: gamma $g0, MAV[0] $m0, clutch open $o0, calibrated $c0, processing delay $d0 s"
+# 50 ms MAV window + 0.5 s boxcar at 200 Hz: (10 - 1)/2 + (100 - 1)/2 samples = 270 ms.
+[ "$d0" = "0.2700" ] || fail "Activation.processing_delay_s is $d0, expected 0.2700"
 [ "$c0" = 0 ] && [ "$o0" = "0.00" ] || fail "uncalibrated estimator must keep the clutch closed"
 drive 0.8; sleep 1
 read -r g1 m1 o1 c1 s1 <<<"$(sample 40)"

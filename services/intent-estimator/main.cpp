@@ -75,6 +75,7 @@ void run(ServiceContext& ctx, Params& p) {
     act.calibrated(out.calibrated);
     act.stale(out.stale);
     act.bad_channels(out.bad_channels);
+    act.processing_delay_s(out.processing_delay_s);
     activation_writer.write(act);
     transitions.store(static_cast<std::int64_t>(out.clutch_transitions), std::memory_order_relaxed);
   };

@@ -64,6 +64,7 @@ template <class V> void visit_fields(msg::EmgDeviceStatus& m, V& v) {
 template <class V> void visit_fields(msg::Activation& m, V& v) {
   AVF_F(stamp_ns); AVF_F(seq); AVF_F(gamma); AVF_F(mav); AVF_F(mav_normalised);
   AVF_F(clutch_open); AVF_F(calibrated); AVF_F(stale); AVF_F(bad_channels);
+  AVF_F(processing_delay_s);
 }
 template <class V> void visit_fields(msg::Calibration& m, V& v) {
   AVF_F(stamp_ns); AVF_F(subject); AVF_F(valid); AVF_F(rest); AVF_F(mvc);
