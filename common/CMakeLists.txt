@@ -34,3 +34,4 @@ set_target_properties(avf_dds PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_subdirectory(robot)   # avf_robot: URDF -> KDL model, hierarchical controller, simulation plant
 add_subdirectory(emg)     # avf_emg: EMG processing, calibration, clutch decision, Myo/BLED112 protocol
 add_subdirectory(logger)  # avf_logger: session databases, batch writer, gap counter, trial metrics
+add_subdirectory(sim)     # avf_sim: the simulated surgeon (hand impedance, tremor, drift, Tasks 1-3, muscle drive)

@@ -83,6 +83,7 @@ endif()
 add_subdirectory(robot)
 add_subdirectory(emg)
 add_subdirectory(logger)
+add_subdirectory(sim)
 
 # path-server's core: library on disk, recorder, task definitions.
 add_executable(avf_path_server_tests test_path_library.cpp)

@@ -1,50 +1,240 @@
-// sim-operator: the simulated surgeon (issue 7). Here: the I/O skeleton: a hand wrench
-// answering every robot state, the muscle drive at 100 Hz, the pedal at 10 Hz.
+// sim-operator: the simulated surgeon (issue 7), a thin shell around
+// avf::sim::SimulatedSurgeon (common/sim).
+//
+// Every RobotState(k) is answered in the listener with HandWrench(k) (robot-driver waits
+// for it in lockstep). The muscle drive is published every drive_period_s of simulated
+// time (RobotState stamps), the pedal on every change and at least every 50 ms of wall
+// time (the driver counts a pedal silent for pedal_timeout_s as released). A trial starts
+// when the latched SessionState says one is active (or at once with `autostart`), and
+// when the task is done the surgeon sends COMMAND_TRIAL_STOP "completed" to
+// experiment-logger and goes idle: pedal released, the hand holding the tool.
+#include <map>
+#include <sstream>
+
 #include "avf/latest.hpp"
 #include "avf/service.hpp"
+#include "avf/sim/surgeon.hpp"
 
 namespace avf {
 namespace {
 
 struct Params {
-  bool pedal_pressed = true;
+  std::filesystem::path tasks_dir = "tasks";
+  std::int64_t autostart = 0;            // task number; 0: wait for SessionState
+  std::string autostart_subject = "S01";
+  double drive_period_s = 0.005;
+  double pedal_period_s = 0.05;
+  std::string subjects_text = "S01:1:0.5,S02:2:0.3,S03:3:0.7";  // id:seed:skill,...
+  sim::SurgeonParams surgeon;
+  std::map<std::string, std::pair<std::uint64_t, double>> subjects;
+
   void declare(config::Section& top) {
-    top.section("sim_operator", "sim-operator", [this](config::Section& s) {
-      s.boolean("pedal_pressed", pedal_pressed, "hold the enable pedal");
+    top.section("sim_operator", "sim-operator: the simulated surgeon", [this](config::Section& s) {
+      s.path("tasks_dir", tasks_dir, "directory of the task files task1.json .. task3.json");
+      s.integer("autostart", autostart, {.min = 0, .max = 3}, "",
+                "start this task at once (tests without experiment-logger); 0: wait for SessionState");
+      s.string("autostart_subject", autostart_subject, "subject id used by autostart");
+      s.number("drive_period_s", drive_period_s, {.min = 0.001, .max = 0.1}, "s",
+               "muscle drive published every this much simulated time");
+      s.number("pedal_period_s", pedal_period_s, {.min = 0.01, .max = 0.5}, "s",
+               "pedal republished at least this often (wall clock)");
+      s.string("subjects", subjects_text, "subject table id:seed:skill, comma separated (skill in [0, 1])");
+      s.section("surgeon", "the model (common/sim/include/avf/sim/surgeon.hpp)",
+                [this](config::Section& m) { surgeon.declare(m); });
+      subjects.clear();
+      std::string why;
+      std::stringstream ss(subjects_text);
+      std::string item;
+      while (std::getline(ss, item, ',')) {
+        const auto a = item.find(':'), b = item.rfind(':');
+        try {
+          if (a == std::string::npos || a == b) throw std::invalid_argument("");
+          const auto seed = std::stoull(item.substr(a + 1, b - a - 1));
+          const double skill = std::stod(item.substr(b + 1));
+          if (!(skill >= 0 && skill <= 1)) throw std::invalid_argument("");
+          subjects[item.substr(0, a)] = {seed, skill};
+        } catch (const std::exception&) {
+          why = "entry '" + item + "' is not id:seed:skill with skill in [0, 1]";
+        }
+      }
+      s.require(why.empty(), "subjects", why);
+      s.require(!subjects.empty(), "subjects", "needs at least one subject");
+      s.require(autostart == 0 || subjects.count(autostart_subject) > 0, "autostart_subject",
+                "'" + autostart_subject + "' is not in subjects");
+      for (int k = 1; k <= 3; ++k) {
+        const auto f = tasks_dir / ("task" + std::to_string(k) + ".json");
+        s.require(std::filesystem::exists(f), "tasks_dir", "no " + f.string());
+      }
     });
   }
 };
 
+std::array<double, 3> arr(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+// A trial request handed from the session listener to the control side.
+struct TrialRequest {
+  bool active = false;
+  int task = 0;
+  std::uint64_t seed = 1;
+  double skill = 0.5;
+};
+
 void run(ServiceContext& ctx, Params& p) {
+  // Every task loaded up front: the listener only switches between them.
+  std::array<path::TaskDefinition, 4> tasks;
+  for (int k = 1; k <= 3; ++k) {
+    try {
+      tasks[static_cast<std::size_t>(k)] = path::load_task(p.tasks_dir / ("task" + std::to_string(k) + ".json"));
+    } catch (const path::PathError& e) {
+      throw config::ConfigError("sim_operator", {{"sim_operator.tasks_dir", e.what()}});
+    }
+  }
   dds::Writer<msg::HandWrench> wrench_writer(ctx.participant());
   dds::Writer<msg::MuscleDrive> drive_writer(ctx.participant());
   dds::Writer<msg::Pedal> pedal_writer(ctx.participant());
+  dds::Writer<msg::SessionCommand> command_writer(ctx.participant());
+  auto& c_answered = ctx.counter("hand_wrenches_sent");
+  auto& c_trials = ctx.counter("trials_completed");
+
+  sim::SimulatedSurgeon surgeon;
+  sim::SurgeonParams sp = p.surgeon;
+  surgeon.configure(sp);
+
+  Latest<TrialRequest> request_box;
+  std::mutex status_mutex;
+  std::string status = "idle";
+  std::atomic<bool> pedal_pressed{false};
+  std::atomic<bool> pedal_changed{false};
+  std::atomic<int> completed_task{0};
+  std::atomic<double> completed_duration_s{0.0};
+  std::atomic<int> completed_marks{0};
+
+  // Listener state.
+  TrialRequest current;
+  std::uint64_t request_seen = 0;
+  sim::SurgeonInput in;
+  sim::SurgeonOutput out;
   msg::HandWrench wrench;
-  dds::Reader<msg::RobotState> state_reader(
-      ctx.participant(), [&](const msg::RobotState& s, const auto&) {
-        wrench.stamp_ns(s.stamp_ns());
-        wrench.seq(s.seq());
-        wrench_writer.write(wrench);
-      });
-  dds::Reader<msg::Path> path_reader(ctx.participant(), [](const msg::Path&, const auto&) {});
   msg::MuscleDrive drive;
+  std::int64_t next_drive_ns = 0;
+  std::uint64_t drive_seq = 0;
+  bool reported_done = false;
+  std::uint64_t states = 0;
+  if (p.autostart > 0) {
+    const auto& s = p.subjects.at(p.autostart_subject);
+    request_box.put({true, static_cast<int>(p.autostart), s.first, s.second});
+  }
+
+  dds::Reader<msg::RobotState> state_reader(ctx.participant(), [&](const msg::RobotState& s, const auto&) {
+    in.stamp_ns = s.stamp_ns();
+    in.tip_position = Eigen::Vector3d(s.tip_position()[0], s.tip_position()[1], s.tip_position()[2]);
+    in.tip_velocity = Eigen::Vector3d(s.tip_velocity()[0], s.tip_velocity()[1], s.tip_velocity()[2]);
+    in.in_contact = s.in_contact();
+    in.contact_force = s.contact_force();
+    TrialRequest r;
+    if (request_box.try_take(r, request_seen)) {
+      if (r.active && !current.active && r.task >= 1 && r.task <= 3) {
+        sp.seed = r.seed;
+        sp.skill = r.skill;
+        surgeon.configure(sp);  // validated at start-up; only seed and skill change
+        surgeon.start(tasks[static_cast<std::size_t>(r.task)], in);
+        reported_done = false;
+      } else if (!r.active && current.active) {
+        surgeon.stop(in);
+      }
+      current = r;
+    }
+    surgeon.update(in, out);
+    wrench.stamp_ns(s.stamp_ns());
+    wrench.seq(s.seq());
+    wrench.force(arr(out.force));
+    wrench.torque({0.0, 0.0, 0.0});
+    wrench_writer.write(wrench);
+    c_answered.fetch_add(1, std::memory_order_relaxed);
+
+    if (states++ == 0 || s.stamp_ns() >= next_drive_ns) {
+      next_drive_ns = s.stamp_ns() + static_cast<std::int64_t>(p.drive_period_s * 1e9);
+      drive.stamp_ns(s.stamp_ns());
+      drive.seq(drive_seq++);
+      for (std::size_t c = 0; c < 8; ++c) drive.drive()[c] = out.drive[static_cast<int>(c)];
+      drive.co_contraction(out.co_contraction);
+      drive_writer.write(drive);
+    }
+    if (pedal_pressed.load(std::memory_order_relaxed) != out.pedal) {
+      pedal_pressed.store(out.pedal);
+      pedal_changed.store(true);
+    }
+    if (out.done && !reported_done) {
+      reported_done = true;
+      completed_duration_s.store(out.duration_s);
+      completed_marks.store(out.marks_done);
+      completed_task.store(current.task);
+      surgeon.stop(in);
+      current.active = false;
+    }
+    if (states % 100 == 0) {  // the status string for the heartbeat (try-lock: never blocks here)
+      std::unique_lock lock(status_mutex, std::try_to_lock);
+      if (lock.owns_lock()) status = surgeon.status();
+    }
+  });
+
+  dds::Reader<msg::SessionState> session_reader(ctx.participant(), [&](const msg::SessionState& s, const auto&) {
+    if (p.autostart > 0) return;
+    TrialRequest r;
+    r.active = s.trial_active();
+    r.task = static_cast<int>(s.task());
+    const auto it = p.subjects.find(s.subject().to_string());
+    if (it != p.subjects.end()) {
+      r.seed = it->second.first;
+      r.skill = it->second.second;
+    } else if (r.active) {
+      ctx.log().warn("subject '{}' not in sim_operator.subjects: using {}", s.subject().to_string(),
+                     p.subjects.begin()->first);
+      r.seed = p.subjects.begin()->second.first;
+      r.skill = p.subjects.begin()->second.second;
+    }
+    request_box.put(r);
+  });
+
   msg::Pedal pedal;
   pedal.source("sim-operator");
-  PeriodicLoop loop(10'000'000);
-  ctx.attach_loop(&loop);
-  ctx.ready("idle");
-  loop.start();
-  for (std::uint64_t seq = 0; !ctx.stop_requested(); ++seq) {
-    loop.wait_next();
-    ctx.alive();
-    drive.stamp_ns(wall_clock_ns());
-    drive.seq(seq);
-    drive_writer.write(drive);
-    if (seq % 10 == 0) {
+  std::uint64_t pedal_seq = 0;
+  std::uint64_t command_id = static_cast<std::uint64_t>(wall_clock_ns());
+  const auto pedal_period = std::chrono::nanoseconds(static_cast<std::int64_t>(p.pedal_period_s * 1e9));
+  ctx.ready(p.autostart > 0 ? "autostart task " + std::to_string(p.autostart) : "idle: waiting for a trial");
+  std::int64_t last_pedal_ns = 0;
+  std::string shown;
+  while (!ctx.stop_requested()) {
+    ctx.wait_for_stop(std::chrono::milliseconds(5));
+    const std::int64_t now = monotonic_ns();
+    if (pedal_changed.exchange(false) || now - last_pedal_ns >= pedal_period.count()) {
+      last_pedal_ns = now;
       pedal.stamp_ns(wall_clock_ns());
-      pedal.seq(seq / 10);
-      pedal.pressed(p.pedal_pressed);
+      pedal.seq(pedal_seq++);
+      pedal.pressed(pedal_pressed.load());
       pedal_writer.write(pedal);
+    }
+    if (const int done = completed_task.exchange(0); done > 0) {
+      c_trials.fetch_add(1);
+      msg::SessionCommand c;
+      c.stamp_ns(wall_clock_ns());
+      c.command_id(++command_id);
+      c.kind(msg::COMMAND_TRIAL_STOP);
+      c.target("experiment-logger");
+      c.task(static_cast<std::uint32_t>(done));
+      c.text("completed");
+      command_writer.write(c);
+      ctx.log().info("task {} completed in {:.2f} s of simulated time ({} marks): trial stop sent", done,
+                     completed_duration_s.load(), completed_marks.load());
+    }
+    std::string st;
+    {
+      std::lock_guard lock(status_mutex);
+      st = status;
+    }
+    if (st != shown) {
+      shown = st;
+      ctx.set_state(msg::PROCESS_RUNNING, st);
     }
   }
 }

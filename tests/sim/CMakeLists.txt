@@ -1,0 +1,16 @@
+# Tests of common/sim (avf_sim, the simulated surgeon) and of avf-sim-operator (issue 7).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# The in-process closed loop: surgeon + avf::robot::Driver + SimPlant (+ VirtualFixture).
+add_executable(avf_sim_closed_loop_tests test_surgeon_closed_loop.cpp)
+target_link_libraries(avf_sim_closed_loop_tests PRIVATE avf_sim avf_robot GTest::gtest_main avf_warnings)
+target_compile_definitions(avf_sim_closed_loop_tests PRIVATE AVF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AVF_ROBOT_URDF="${PROJECT_SOURCE_DIR}/configs/robot/miro_like.urdf")
+gtest_discover_tests(avf_sim_closed_loop_tests PROPERTIES LABELS unit TIMEOUT 300)
+
+# The model on its own: tremor spectrum, seeding, drift, impedance law.
+add_executable(avf_sim_tests test_surgeon.cpp)
+target_link_libraries(avf_sim_tests PRIVATE avf_sim GTest::gtest_main avf_warnings)
+target_compile_definitions(avf_sim_tests PRIVATE AVF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(avf_sim_tests PROPERTIES LABELS unit)

@@ -1,0 +1,198 @@
+// Test helper: the simulated surgeon in closed loop with the robot-driver tick and the
+// simulation plant, without DDS, in the order the processes run it:
+//
+//   driver.sense(k) -> RobotState(k) -> surgeon.update -> plant.set_hand_wrench
+//                   -> fixture (VirtualFixture on the task path, or f_ve = 0) -> driver.act
+//
+// The EMG chain is stood in for by the intent-estimator's shape: the co-contraction,
+// normalised between rest and 1, through a 0.5 s boxcar (paper Sec. III-A) gives gamma;
+// the clutch is open while gamma >= the threshold (0.3, configs/intent-estimator.json).
+#pragma once
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cmath>
+#include <deque>
+#include <vector>
+
+#include "avf/fixture/virtual_fixture.hpp"
+#include "avf/path/tasks.hpp"
+#include "avf/robot/driver.hpp"
+#include "avf/robot/sim_plant.hpp"
+#include "avf/sim/surgeon.hpp"
+
+namespace avf::sim::testing {
+
+struct LoopResult {
+  // Tracking error: in-plane distance of the tip to the curve while tracing in contact [m].
+  std::vector<double> trace_errors;
+  std::size_t trace_ticks = 0, trace_contact_ticks = 0;
+  double duration_s = 0;
+  bool done = false;
+  std::vector<Mark> marks;
+  // Task 3: per transit, the drive when the tip left the path (first transit tick out of
+  // contact) and at touch-down on the next target; the clutch as the fixture saw it.
+  struct Transit {
+    double co_contraction_at_lift = 0, min_channel_at_lift = 0;
+    double co_contraction_at_touch = 1, max_channel_at_touch = 1;
+    bool clutch_opened = false;
+  };
+  std::vector<Transit> transits;
+  double max_hand_force = 0;
+  double max_fixture_force = 0;
+  std::uint64_t missed = 0;
+  std::vector<double> tip_x;  // for spectra (tremor at the tip), sampled every tick
+  double mean() const {
+    double s = 0;
+    for (double e : trace_errors) s += e;
+    return trace_errors.empty() ? 0 : s / static_cast<double>(trace_errors.size());
+  }
+  double max() const { return trace_errors.empty() ? 0 : *std::max_element(trace_errors.begin(), trace_errors.end()); }
+  double percentile(double q) const {
+    if (trace_errors.empty()) return 0;
+    std::vector<double> e = trace_errors;
+    std::sort(e.begin(), e.end());
+    return e[static_cast<std::size_t>(q * static_cast<double>(e.size() - 1))];
+  }
+};
+
+inline robot::ModelParams miro() {
+  robot::ModelParams p;
+  p.urdf = AVF_ROBOT_URDF;
+  return p;
+}
+
+// Runs one trial of `task` until the surgeon is done or max_s of simulated time.
+inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParams& sp, bool with_fixture,
+                            double max_s = 120.0, bool record_tip = false) {
+  robot::SimPlant plant;
+  robot::SimBackend backend(plant);
+  robot::DriverParams dp;
+  dp.model = miro();
+  robot::SimParams sim;
+  sim.period_s = dp.period_s;
+  plant.configure(miro(), sim);
+  plant.reset();
+  robot::Driver driver;
+  driver.configure(dp, backend);
+  const std::string why = driver.start();
+  if (!why.empty()) throw std::runtime_error(why);
+
+  fixture::VirtualFixture vf;
+  vf.configure(fixture::FixtureParams{});
+  vf.set_path(&task.path);
+  SimulatedSurgeon surgeon;
+  surgeon.configure(sp);
+
+  LoopResult r;
+  SurgeonInput in;
+  SurgeonOutput out;
+  fixture::FixtureInput fin;
+  fixture::FixtureOutput fout;
+  const std::size_t window = static_cast<std::size_t>(0.5 / dp.period_s);
+  std::deque<double> boxcar;
+  double box_sum = 0;
+  const double rest = sp.muscle.rest;
+  bool started = false, was_transit = false, lifted = false;
+  LoopResult::Transit current;
+  const Eigen::Vector3d n = task.plane.normal;
+  double s_hint = 0;
+  const auto max_ticks = static_cast<std::uint64_t>(max_s / dp.period_s);
+  // AVF_SIM_TRACE=FILE: every 10th tick as CSV, for looking at a run.
+  std::FILE* trace = std::getenv("AVF_SIM_TRACE") ? std::fopen(std::getenv("AVF_SIM_TRACE"), "w") : nullptr;
+  if (trace) std::fprintf(trace, "t,phase,tip_x,tip_y,tip_z,ref_x,ref_y,ref_z,xd_x,xd_y,xd_z,f_x,f_y,f_z,fve_x,fve_y,fve_z,contact,fc,c\n");
+  for (std::uint64_t k = 0; k < max_ticks; ++k) {
+    driver.sense(k);
+    const robot::DriverSnapshot& snap = driver.snapshot();
+    in.stamp_ns = snap.stamp_ns;
+    in.tip_position = snap.tip;
+    in.tip_velocity = snap.tip_velocity;
+    in.in_contact = snap.in_contact;
+    in.contact_force = snap.contact_force;
+    if (!started) {
+      surgeon.start(task, in);
+      started = true;
+    }
+    surgeon.update(in, out);
+    plant.set_hand_wrench(out.force);
+    r.max_hand_force = std::max(r.max_hand_force, out.force.norm());
+    if (record_tip) r.tip_x.push_back(snap.tip.x());
+
+    // Stand-in for myo-bridge + intent-estimator: normalised drive, 0.5 s boxcar.
+    const double level = std::clamp((out.co_contraction - rest) / (1.0 - rest), 0.0, 1.0);
+    boxcar.push_back(level);
+    box_sum += level;
+    if (boxcar.size() > window) {
+      box_sum -= boxcar.front();
+      boxcar.pop_front();
+    }
+    const double gamma = box_sum / static_cast<double>(boxcar.size());
+
+    robot::FixtureInput cmd{.received = true, .seq = k, .f_ve = Eigen::Vector3d::Zero(), .engaged = false};
+    if (with_fixture) {
+      fin.stamp_ns = snap.stamp_ns;
+      fin.x = snap.tip;
+      fin.x_dot = snap.tip_velocity;
+      fin.f_h = snap.f_h;
+      fin.gamma = gamma;
+      fin.clutch_open = gamma >= 0.3;
+      fin.enabled = out.pedal;
+      vf.update(fin, fout);
+      cmd.f_ve = fout.f_ve;
+      cmd.engaged = fout.engaged;
+      r.max_fixture_force = std::max(r.max_fixture_force, fout.f_ve.norm());
+      if (out.in_transit && fout.state == fixture::ClutchState::kWidening) current.clutch_opened = true;
+    }
+
+    // Metrics.
+    if (out.tracing) {
+      ++r.trace_ticks;
+      if (snap.in_contact) {
+        ++r.trace_contact_ticks;
+        const Eigen::Vector3d p = snap.tip - (snap.tip - task.plane.origin).dot(n) * n;
+        s_hint = task.path.project_global(p);
+        r.trace_errors.push_back((task.path.position(s_hint) - p).norm());
+      }
+    }
+    if (out.in_transit && !was_transit) {
+      current = {};
+      lifted = false;
+    }
+    if (out.in_transit && !lifted && !snap.in_contact) {
+      lifted = true;
+      current.co_contraction_at_lift = out.co_contraction;
+      current.min_channel_at_lift = out.drive.minCoeff();
+    }
+    if (was_transit && !out.in_transit) {  // touched down on the next target: the mark begins
+      current.co_contraction_at_touch = out.co_contraction;
+      current.max_channel_at_touch = out.drive.maxCoeff();
+      r.transits.push_back(current);
+    }
+    was_transit = out.in_transit;
+
+    if (trace && k % 10 == 0) {
+      std::fprintf(trace, "%.3f,%s,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%d,%.3f,%.3f\n",
+                   out.t, to_string(out.phase), snap.tip.x(), snap.tip.y(), snap.tip.z(), out.reference.x(),
+                   out.reference.y(), out.reference.z(), out.intended.x(), out.intended.y(), out.intended.z(),
+                   out.force.x(), out.force.y(), out.force.z(), cmd.f_ve.x(), cmd.f_ve.y(), cmd.f_ve.z(),
+                   snap.in_contact ? 1 : 0, snap.contact_force, out.co_contraction);
+    }
+    driver.act(cmd, out.pedal || !out.done);
+    if (out.done) {
+      r.done = true;
+      r.duration_s = out.duration_s;
+      break;
+    }
+  }
+  if (trace) std::fclose(trace);
+  r.marks = surgeon.marks();
+  r.missed = driver.counters().missed_commands;
+  return r;
+}
+
+inline path::TaskDefinition task(int k) {
+  return path::load_task(std::string(AVF_SOURCE_DIR) + "/configs/tasks/task" + std::to_string(k) + ".json");
+}
+
+}  // namespace avf::sim::testing

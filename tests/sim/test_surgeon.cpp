@@ -1,0 +1,188 @@
+// Unit tests of the simulated surgeon's model (avf::sim::SimulatedSurgeon): tremor
+// spectrum, seeding, drift bounds, the impedance law, task plans, configuration errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <vector>
+
+#include "avf/sim/surgeon.hpp"
+
+namespace avf::sim {
+namespace {
+
+path::TaskDefinition task(int k) {
+  return path::load_task(std::string(AVF_SOURCE_DIR) + "/configs/tasks/task" + std::to_string(k) + ".json");
+}
+
+SurgeonParams subject(std::uint64_t seed, double skill = 0.5) {
+  SurgeonParams p;
+  p.seed = seed;
+  p.skill = skill;
+  return p;
+}
+
+// |DFT| at frequency f of x sampled at dt.
+double dft_magnitude(const std::vector<double>& x, double dt, double f) {
+  std::complex<double> acc = 0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    acc += x[k] * std::exp(std::complex<double>(0, -2 * std::numbers::pi * f * dt * static_cast<double>(k)));
+  }
+  return std::abs(acc);
+}
+
+TEST(Surgeon, TremorSpectrumPeaksInThePhysiologicalBandWithTheConfiguredRms) {
+  SimulatedSurgeon s;
+  s.configure(subject(3));
+  const double dt = 1e-3;
+  std::vector<double> x;
+  for (int k = 0; k < 1000; ++k) s.step_tremor(dt);  // settle
+  for (int k = 0; k < 20000; ++k) x.push_back(s.step_tremor(dt).x());
+  double best_f = 0, best = 0;
+  for (double f = 1.0; f <= 30.0; f += 0.25) {
+    const double m = dft_magnitude(x, dt, f);
+    if (m > best) best = m, best_f = f;
+  }
+  EXPECT_GE(best_f, 8.0);
+  EXPECT_LE(best_f, 12.0);
+  // The band carries most of the power: 8-12 Hz against 1-6 Hz and 14-30 Hz.
+  double in = 0, out = 0;
+  for (double f = 1.0; f <= 30.0; f += 0.25) {
+    const double m = dft_magnitude(x, dt, f);
+    ((f >= 8 && f <= 12) ? in : out) += m * m;
+  }
+  EXPECT_GT(in, 2 * out);
+  double ss = 0;
+  for (double v : x) ss += v * v;
+  const double rms = std::sqrt(ss / static_cast<double>(x.size()));
+  std::printf("tremor: peak %.2f Hz, rms %.3f mm (configured 0.300 mm)\n", best_f, 1e3 * rms);
+  EXPECT_NEAR(rms, 0.3e-3, 0.06e-3);
+}
+
+TEST(Surgeon, DriftIsBoundedWithTheConfiguredSpread) {
+  SimulatedSurgeon s;
+  SurgeonParams p = subject(5);
+  s.configure(p);
+  double max = 0, ss = 0;
+  const int n = 600000;  // 600 s at 1 kHz
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector2d d = s.step_drift(1e-3);
+    max = std::max(max, d.norm());
+    ss += d.x() * d.x();
+  }
+  const double sd = std::sqrt(ss / n);
+  std::printf("drift: std %.3f mm (configured %.3f), max %.3f mm (clamp %.3f)\n", 1e3 * sd, 1e3 * p.drift.sigma,
+              1e3 * max, 1e3 * p.drift.max_offset);
+  EXPECT_LE(max, p.drift.max_offset + 1e-12);
+  EXPECT_NEAR(sd, p.drift.sigma, 0.3 * p.drift.sigma);
+}
+
+TEST(Surgeon, SkillScalesTheNoise) {
+  SimulatedSurgeon novice, expert;
+  SurgeonParams pn = subject(5, 0.0), pe = subject(5, 1.0);
+  pn.drift.max_offset = pe.drift.max_offset = 0.05;  // no clamping here
+  novice.configure(pn);
+  expert.configure(pe);
+  double sn = 0, se = 0;
+  for (int k = 0; k < 100000; ++k) {
+    sn += novice.step_drift(1e-3).squaredNorm();
+    se += expert.step_drift(1e-3).squaredNorm();
+  }
+  EXPECT_NEAR(std::sqrt(sn / se), 1.5 / 0.5, 0.01);  // same seed: exactly the scale ratio
+}
+
+// Runs the surgeon for `n` ticks against a tool held still at the start (the plan then
+// stays in its first move, but tremor, drift and muscle noise run); returns the forces.
+std::vector<Eigen::Vector3d> run_open(const SurgeonParams& p, const path::TaskDefinition& t, int n) {
+  SimulatedSurgeon s;
+  s.configure(p);
+  SurgeonInput in;
+  in.tip_position = Eigen::Vector3d(0.50, 0.0, 0.06);
+  SurgeonOutput out;
+  s.start(t, in);
+  std::vector<Eigen::Vector3d> forces;
+  for (int k = 1; k <= n; ++k) {
+    in.stamp_ns = std::int64_t{k} * 1'000'000;
+    s.update(in, out);
+    forces.push_back(out.force);
+  }
+  return forces;
+}
+
+TEST(Surgeon, TheSameSeedRepeatsExactlyAndAnotherSeedDiffers) {
+  const auto t = task(1);
+  const auto a = run_open(subject(11), t, 3000);
+  const auto b = run_open(subject(11), t, 3000);
+  const auto c = run_open(subject(12), t, 3000);
+  double ab = 0, ac = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ab = std::max(ab, (a[k] - b[k]).norm());
+    ac = std::max(ac, (a[k] - c[k]).norm());
+  }
+  EXPECT_EQ(ab, 0.0);
+  EXPECT_GT(ac, 0.01);  // N
+}
+
+TEST(Surgeon, HandForceFollowsTheImpedanceLaw) {
+  SurgeonParams p = subject(1);
+  p.hand.stiffness = 300;
+  p.hand.damping = 10;
+  p.hand.mass = 0.5;
+  p.hand.accel_filter_s = 0;  // raw backward difference
+  p.hand.cocontraction_stiffening = 0;
+  SimulatedSurgeon s;
+  s.configure(p);
+  SurgeonInput in;
+  SurgeonOutput out;
+  const Eigen::Vector3d hold(0.5, 0.0, 0.06);
+  in.stamp_ns = 0;
+  in.tip_position = hold;  // idle: the hand holds the tool here
+  s.update(in, out);
+  EXPECT_NEAR(out.force.norm(), 0.0, 1e-12);
+  // Displaced by (2, -1, 3) mm, moving at (0.01, 0, -0.02) m/s, from rest 1 ms earlier.
+  in.stamp_ns = 1'000'000;
+  in.tip_position = hold + Eigen::Vector3d(0.002, -0.001, 0.003);
+  in.tip_velocity = Eigen::Vector3d(0.01, 0.0, -0.02);
+  s.update(in, out);
+  const Eigen::Vector3d a = in.tip_velocity / 1e-3;
+  const Eigen::Vector3d expected = 300 * (hold - in.tip_position) + 10 * (Eigen::Vector3d::Zero() - in.tip_velocity) - 0.5 * a;
+  EXPECT_LT((out.force - expected).norm(), 1e-9) << out.force.transpose() << " vs " << expected.transpose();
+  // Saturated at max_force.
+  in.stamp_ns = 2'000'000;
+  in.tip_position = hold + Eigen::Vector3d(0.2, 0, 0);
+  s.update(in, out);
+  EXPECT_NEAR(out.force.norm(), p.hand.max_force, 1e-9);
+  EXPECT_FALSE(out.pedal);
+  EXPECT_EQ(out.phase, Phase::kIdle);
+  EXPECT_NEAR(out.co_contraction, p.muscle.rest, 1e-12);
+}
+
+TEST(Surgeon, MuscleDriveIsLowAtRest) {
+  SimulatedSurgeon s;
+  s.configure(subject(2));
+  SurgeonInput in;
+  in.tip_position = Eigen::Vector3d(0.5, 0, 0.06);
+  SurgeonOutput out;
+  for (int k = 0; k < 2000; ++k) {
+    in.stamp_ns = std::int64_t{k} * 1'000'000;
+    s.update(in, out);
+    EXPECT_LE(out.drive.maxCoeff(), 0.15);
+    EXPECT_GE(out.drive.minCoeff(), 0.0);
+  }
+}
+
+TEST(Surgeon, BadParametersAreRejectedByKey) {
+  SurgeonParams p = subject(1);
+  p.motion.mark_force_threshold = 3.0;  // above mark_force 2.0
+  SimulatedSurgeon s;
+  try {
+    s.configure(p);
+    FAIL() << "accepted";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("mark_force_threshold"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace avf::sim
