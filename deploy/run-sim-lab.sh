@@ -1,60 +1,155 @@
 #!/usr/bin/env bash
 # The main job: the simulated lab on this machine. Installs and builds if needed, starts
-# every service through the supervisor (simulation launch file), waits until every
-# process heartbeats, shows `vfctl status`, keeps the lab up for --duration seconds and
-# stops it cleanly.
+# every service through the supervisor (lockstep simulation by default), calibrates the
+# EMG clutch on the simulated surgeon, runs each simulated subject through the tasks in
+# both conditions (free motion, then the virtual fixture), and prints the paper's
+# metrics free vs guided with the relative improvement. Leaves the session database,
+# a markdown report, the logs and the run's configuration in the output directory.
 #
-# usage: deploy/run-sim-lab.sh [--duration S] [--domain N] [--out DIR] [--no-build]
+# usage: deploy/run-sim-lab.sh [--subjects N] [--tasks 1,2,3] [--realtime] [--out DIR]
+#                              [--domain N] [--trial-timeout S] [--no-build] [--build-dir DIR]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-duration=10
+subjects=1
+tasks=1,2,3
+launch=sim-lockstep.json
+clock=lockstep
 domain=${AVF_DOMAIN_ID:-0}
 out=$root/out/sim-lab
+trial_timeout=180
 build_it=1
+build=$root/build
 while [ $# -gt 0 ]; do
   case $1 in
-    --duration) duration=$2; shift 2 ;;
-    --domain) domain=$2; shift 2 ;;
+    --subjects) subjects=$2; shift 2 ;;
+    --tasks) tasks=$2; shift 2 ;;
+    --realtime) launch=sim.json; clock=realtime; shift ;;
     --out) out=$2; shift 2 ;;
+    --domain) domain=$2; shift 2 ;;
+    --trial-timeout) trial_timeout=$2; shift 2 ;;
     --no-build) build_it=0; shift ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    --build-dir) build=$2; shift 2 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) echo "run-sim-lab: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
-build=$root/build
+[[ $subjects =~ ^[1-9][0-9]*$ ]] || { echo "run-sim-lab: --subjects must be a positive integer" >&2; exit 2; }
+[[ $tasks =~ ^[123](,[123])*$ ]] || { echo "run-sim-lab: --tasks is a list of 1, 2, 3 (e.g. 1,3)" >&2; exit 2; }
+[[ $trial_timeout =~ ^[1-9][0-9]*$ ]] || { echo "run-sim-lab: --trial-timeout must be whole seconds" >&2; exit 2; }
+
+started=$(date +%s)
 [ $build_it -eq 1 ] && "$root/deploy/build.sh" "$build"
 bin=$build/bin
+vf() { "$bin/vfctl" "$@"; }
+
+# Every run gets its own copy of the configuration, so its var/ (session database,
+# path library, EMG calibration) lands in the output directory, not in the source tree.
+rm -rf "$out"
 mkdir -p "$out/logs"
+cp -r "$root/configs" "$out/configs"
 export AVF_DOMAIN_ID=$domain
-export FASTDDS_DEFAULT_PROFILES_FILE=$root/configs/qos/avf_qos.xml
+export FASTDDS_DEFAULT_PROFILES_FILE=$out/configs/qos/avf_qos.xml
 all="robot-driver,fixture-controller,path-server,myo-bridge,intent-estimator,experiment-logger,sim-operator"
 
-echo "== simulated lab: starting every service on DDS domain $domain (logs in $out/logs)"
-"$bin/avf-supervisor" --launch "$root/configs/launch/sim.json" --bin-dir "$bin" \
-  --config-dir "$root/configs" --log-dir "$out/logs" --status-file "$out/status.json" \
+echo "== simulated lab ($clock clock) on DDS domain $domain; output in $out"
+"$bin/avf-supervisor" --launch "$out/configs/launch/$launch" --bin-dir "$bin" \
+  --config-dir "$out/configs" --log-dir "$out/logs" --status-file "$out/status.json" \
   2> "$out/supervisor.log" &
 sup=$!
-trap 'kill -TERM $sup 2>/dev/null; wait $sup 2>/dev/null' INT TERM
+stop_lab() {
+  kill -TERM $sup 2> /dev/null || true
+  wait $sup 2> /dev/null || true
+}
+trap 'echo; echo "run-sim-lab: interrupted"; stop_lab; exit 130' INT TERM
+trap 'stop_lab' EXIT  # also when a step fails (set -e)
+die() {
+  echo "run-sim-lab: $*" >&2
+  vf status --wait 1.5 >&2 || true
+  stop_lab
+  exit 1
+}
 
-if ! "$bin/vfctl" status --expect "$all" --wait 30 > "$out/status.txt"; then
-  cat "$out/status.txt"
-  echo "run-sim-lab: not every process came up; see $out/logs" >&2
-  kill -TERM $sup; wait $sup || true
-  exit 1
-fi
-echo "== every process heartbeats:"
-"$bin/vfctl" status --wait 1.5 | tee "$out/status.txt"
-echo "== lab running for $duration s (the simulated tasks arrive with later issues)"
-sleep "$duration"
-echo "== final status:"
-"$bin/vfctl" status --wait 1.5 | tee "$out/status-final.txt"
-echo "== stopping"
-kill -TERM $sup
-rc=0
-wait $sup || rc=$?
+vf status --expect "$all" --allow-degraded --wait 60 > "$out/status.txt" || { cat "$out/status.txt"; die "not every process came up; see $out/logs"; }
+cat "$out/status.txt"
+
+session_state() {  # prints "trial_active trial_id" of the latched SessionState
+  vf echo avf/session_state --count 1 --timeout 5 2> /dev/null | python3 -c '
+import json, sys
+m = json.loads(sys.stdin.readline())
+print(int(m["trial_active"]), m["trial_id"], m["session_id"])' 2> /dev/null || echo "? ? ?"
+}
+progress() {  # one line: what the simulated surgeon does, and the simulation rate
+  vf status --json --wait 1.2 2> /dev/null | python3 -c '
+import json, sys
+p = {}
+for line in sys.stdin:
+    try:
+        m = json.loads(line)
+        p[m["name"]] = m
+    except Exception:
+        pass
+op = p.get("sim-operator", {}).get("status", "?")
+rd = p.get("robot-driver", {})
+rate = rd.get("loop_rate_hz", 0.0)
+mode = rd.get("status", "?")
+print("%-50s | driver %5.0f ticks/s, %s" % (op[:50], rate, mode[:24]))' 2> /dev/null || true
+}
+
+# A command can be lost when it is sent while discovery is still reaching the service
+# (volatile topic): try again, after checking that it did not take effect.
+fixture() {  # fixture on|off, idempotent
+  for _ in 1 2 3; do vf fixture "$1" > "$out/fixture.out" 2>&1 && return 0; done
+  die "fixture $1: $(cat "$out/fixture.out")"
+}
+trial_start() {  # trial_start SUBJECT TASK CONDITION
+  for _ in 1 2 3; do
+    vf trial start --subject "$1" --task "$2" --condition "$3" > "$out/trial.out" 2>&1 && return 0
+    read -r active _ _ < <(session_state)
+    [ "$active" = 1 ] && return 0  # it started; the reply was what got lost
+  done
+  die "trial start refused: $(cat "$out/trial.out")"
+}
+
+for s in $(seq 1 "$subjects"); do
+  subject=$(printf "S%02d" "$s")
+  echo "== $subject: EMG calibration on the simulated forearm (rest, then maximum contraction)"
+  vf emg calibrate rest --seconds 2 --subject "$subject" || die "rest calibration failed"
+  vf emg calibrate mvc --seconds 2 --subject "$subject" || die "MVC calibration failed"
+  for condition in free vf; do
+    if [ $condition = free ]; then fixture off; else fixture on; fi
+    for task in ${tasks//,/ }; do
+      echo "== $subject, task $task, condition $condition"
+      trial_start "$subject" "$task" "$condition"
+      t0=$(date +%s)
+      while :; do
+        read -r active _ _ < <(session_state)
+        [ "$active" = 0 ] && break
+        if [ $(( $(date +%s) - t0 )) -ge "$trial_timeout" ]; then
+          echo
+          echo "run-sim-lab: trial not finished within $trial_timeout s: aborting it" >&2
+          vf trial stop --outcome aborted > /dev/null 2>&1 || true
+          break
+        fi
+        printf "\r  %3ds  %s" $(( $(date +%s) - t0 )) "$(progress)"
+        sleep 2
+      done
+      printf "\r  done in %d s wall%*s\n" $(( $(date +%s) - t0 )) 80 ""
+    done
+  done
+done
+vf fixture on > /dev/null || true
+read -r _ _ session < <(session_state)
+vf session stop > /dev/null 2>&1 || true
+vf status --wait 1.5 > "$out/status-final.txt" || true
+echo "== stopping the lab"
+stop_lab
+trap - INT TERM EXIT
 left=$(pgrep -f "$bin/avf-" || true)
-if [ $rc -ne 0 ] || [ -n "$left" ]; then
-  echo "run-sim-lab: supervisor exit $rc, processes left: ${left:-none}" >&2
-  exit 1
-fi
-echo "== stopped cleanly; status and logs in $out"
+[ -z "$left" ] || { echo "run-sim-lab: processes left after the stop: $left" >&2; exit 1; }
+
+db=$(ls -t "$out"/var/sessions/*.sqlite 2> /dev/null | head -1 || true)
+[ -n "$db" ] || { echo "run-sim-lab: no session database in $out/var/sessions" >&2; exit 1; }
+cp "$db" "$out/session.sqlite"
+python3 "$root/deploy/sim_lab_report.py" "$out/session.sqlite" "$out/report.md" \
+  --clock "$clock" --wall-seconds $(( $(date +%s) - started )) || exit 1
+echo "== session database $out/session.sqlite, report $out/report.md"

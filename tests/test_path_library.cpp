@@ -178,9 +178,9 @@ TEST(RecorderTest, RecordsInOrderAndRefusesGaps) {
 TEST(TaskDefinitions, LoadAndMatchTheirDefinition) {
   const fs::path dir = fs::path(AVF_SOURCE_DIR) / "configs" / "tasks";
   // The filleted triangle: 0.045 + 2 * hypot(0.045, 0.078) + 0.045 of polyline, each of
-  // the three corners replaces 2 r tan(turn / 2) by r * turn, minus the 6 mm end gap.
+  // the three corners replaces 2 r tan(turn / 2) by r * turn, minus the 15 mm end gap.
   const Eigen::Vector2d p[5] = {{0.0, -0.03}, {-0.045, -0.03}, {0.0, 0.048}, {0.045, -0.03}, {0.0, -0.03}};
-  double expected = -0.006;
+  double expected = -0.015;
   for (int i = 0; i < 4; ++i) expected += (p[i + 1] - p[i]).norm();
   for (int i = 1; i < 4; ++i) {
     const Eigen::Vector2d d1 = (p[i] - p[i - 1]).normalized(), d2 = (p[i + 1] - p[i]).normalized();

@@ -11,6 +11,8 @@
 #include <map>
 #include <sstream>
 
+#include <cmath>
+
 #include "avf/latest.hpp"
 #include "avf/service.hpp"
 #include "avf/sim/surgeon.hpp"
@@ -120,6 +122,11 @@ void run(ServiceContext& ctx, Params& p) {
   std::uint64_t drive_seq = 0;
   bool reported_done = false;
   std::uint64_t states = 0;
+  // EMG calibration: during `vfctl emg calibrate mvc` the simulated forearm contracts
+  // fully (drive 1 = its MVC) for the recording plus the estimator's settle time, in
+  // simulated time; during `rest` it keeps its resting drive.
+  std::atomic<double> mvc_request_s{0.0};
+  std::int64_t mvc_until_ns = 0;
   if (p.autostart > 0) {
     const auto& s = p.subjects.at(p.autostart_subject);
     request_box.put({true, static_cast<int>(p.autostart), s.first, s.second});
@@ -145,6 +152,12 @@ void run(ServiceContext& ctx, Params& p) {
       current = r;
     }
     surgeon.update(in, out);
+    if (const double mvc = mvc_request_s.exchange(0.0); mvc > 0)
+      mvc_until_ns = s.stamp_ns() + static_cast<std::int64_t>((mvc + 1.5) * 1e9);
+    if (s.stamp_ns() < mvc_until_ns) {
+      out.drive.setOnes();
+      out.co_contraction = 1.0;
+    }
     wrench.stamp_ns(s.stamp_ns());
     wrench.seq(s.seq());
     wrench.force(arr(out.force));
@@ -196,6 +209,14 @@ void run(ServiceContext& ctx, Params& p) {
     request_box.put(r);
   });
 
+  dds::Reader<msg::SessionCommand> calibration_reader(
+      ctx.participant(), [&](const msg::SessionCommand& c, const auto&) {
+        if (c.kind() == msg::COMMAND_EMG_CALIBRATE_MVC && std::isfinite(c.value()) && c.value() > 0 &&
+            c.value() <= 120) {
+          mvc_request_s.store(c.value());
+          ctx.log().info("EMG calibration: contracting fully for {} s (+1.5 s settle) of simulated time", c.value());
+        }
+      });
   msg::Pedal pedal;
   pedal.source("sim-operator");
   std::uint64_t pedal_seq = 0;

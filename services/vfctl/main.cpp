@@ -20,6 +20,7 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -306,7 +307,36 @@ int send_command(dds::Participant& participant, msg::SessionCommand cmd, double 
     std::cerr << "vfctl: no service subscribes to commands on domain " << participant.domain_id() << "\n";
     return kExitFailure;
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // let the reply reader match too
+  // Several services read commands and discovery reaches them one by one: a command
+  // written when only some of them had matched is lost for the others (a volatile
+  // topic). So learn from the heartbeats (1 Hz) which command readers are alive, wait
+  // until the writer has matched at least that many readers, then give the readers'
+  // side of the match a moment.
+  {
+    static constexpr const char* kReaders[] = {"experiment-logger", "fixture-controller", "path-server",
+                                               "intent-estimator", "sim-operator"};
+    std::mutex hm;
+    std::set<std::string> alive;
+    dds::Reader<msg::Heartbeat> hb_reader(participant, [&](const msg::Heartbeat& hb, const auto&) {
+      const std::string n = hb.name().to_string();
+      for (const char* r : kReaders) {
+        if (n == r) {
+          std::lock_guard lock(hm);
+          alive.insert(n);
+        }
+      }
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+    std::size_t expected = 0;
+    {
+      std::lock_guard lock(hm);
+      expected = alive.size();
+    }
+    for (int i = 0; i < 250 && (writer.matched_readers() < expected || reader.matched_writers() == 0); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
   writer.write(cmd);
   std::unique_lock lock(m);
   if (!cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return reply.has_value(); })) {

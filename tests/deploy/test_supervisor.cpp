@@ -706,7 +706,14 @@ TEST_F(SupervisorTest, ShippedLaunchFilesPassCheck) {
     write_file(bin_ / (std::string("avf-") + svc), "#!/bin/sh\n", true);
   }
   const fs::path configs = fs::path(AVF_SOURCE_DIR) / "configs";
-  for (const auto& [file, count] : {std::pair{"sim.json", 7}, std::pair{"lab.json", 6}}) {
+  struct Shipped {
+    const char* file;
+    int count;
+    const char* driver_config;
+  };
+  for (const auto& [file, count, driver_config] :
+       {Shipped{"sim.json", 7, "/robot-driver.json"}, Shipped{"sim-lockstep.json", 7, "/sim/robot-driver.json"},
+        Shipped{"lab.json", 6, "/robot-driver.json"}}) {
     SupervisorProcess supervisor({"--check", "--launch", (configs / "launch" / file).string(),
                                   "--bin-dir", bin_.string(), "--config-dir", configs.string()},
                                  {}, dir_.path());
@@ -714,7 +721,7 @@ TEST_F(SupervisorTest, ShippedLaunchFilesPassCheck) {
     const auto out = supervisor.stdout_text();
     EXPECT_NE(out.find(std::to_string(count) + " processes"), std::string::npos) << out;
     EXPECT_NE(out.find((bin_ / "avf-robot-driver").string() + " --config " +
-                       fs::absolute(configs).lexically_normal().string() + "/robot-driver.json"),
+                       fs::absolute(configs).lexically_normal().string() + driver_config),
               std::string::npos)
         << out;
     EXPECT_EQ(out.find("avf-sim-operator") != std::string::npos, count == 7) << out;

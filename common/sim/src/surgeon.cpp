@@ -42,6 +42,10 @@ const char* to_string(Phase p) {
 void SurgeonParams::declare(config::Section& s) {
   s.number("max_dt_s", max_dt_s, {.min = 0.0, .max = 0.1, .min_exclusive = true}, "s",
            "a larger step between two robot-state stamps is clamped to this");
+  s.boolean("pedal_on_path", pedal_on_path,
+            "false: the pedal is held for the whole trial; true: pressed once the tool is on the path "
+            "(engaged in the air, the fixture takes the nearest path point, near an open path's start "
+            "possibly its end)");
   s.section("hand", "hand impedance (the force on the tool pulls it toward the intended point)",
             [this](config::Section& h) {
               h.number("stiffness", hand.stiffness, {.min = 10.0, .max = 2000.0}, "N/m",
@@ -677,7 +681,17 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
   out.drift = drift_;
   out.co_contraction = std::clamp(c_, 0.0, 1.0);
   out.marks_done = static_cast<int>(marks_.size());
-  out.pedal = running_ && !done_;
+  // The pedal goes down once the tool is on the path (the first trace, hover or mark),
+  // as a surgeon places the tool at the start before enabling the fixture: engaged in
+  // the air, the fixture would take the nearest path point, which near an open path's
+  // start can be its end.
+  if (running_ && !done_ && step_ < plan_.size()) {
+    const Phase ph = plan_[step_].phase;
+    if (ph == Phase::kTrace || ph == Phase::kHoverTrace || ph == Phase::kMark || ph == Phase::kCoContract)
+      pedal_down_ = true;
+  }
+  if (!running_ || done_) pedal_down_ = false;
+  out.pedal = p_.pedal_on_path ? pedal_down_ : (running_ && !done_);
   out.done = done_;
   out.t = t_;
   out.duration_s = duration_;

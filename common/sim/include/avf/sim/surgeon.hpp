@@ -108,6 +108,9 @@ struct SurgeonParams {
   std::uint64_t seed = 1;
   double skill = 0.5;                 // 0 novice .. 1 expert: scales tremor, drift, aim (1.5 - skill) and speed (0.8 + 0.4 skill)
   double max_dt_s = 0.01;             // clamp of the step from the stamps [s]
+  // Pedal: false: held for the whole trial; true: pressed once the tool is on the path
+  // (the first trace, hover or mark), as a surgeon places the tool before enabling.
+  bool pedal_on_path = false;
   HandParams hand;
   TremorParams tremor;
   DriftParams drift;
@@ -226,6 +229,7 @@ class SimulatedSurgeon {
   std::vector<Mark> marks_;
   std::size_t step_ = 0;
   bool running_ = false, done_ = false;
+  bool pedal_down_ = false;  // latched from the first phase on the path to the end
 
   std::mt19937_64 rng_{1};
   std::normal_distribution<double> normal_{0.0, 1.0};
