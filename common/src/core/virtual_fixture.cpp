@@ -170,8 +170,11 @@ void VirtualFixture::update(const FixtureInput& in, FixtureOutput& out) {
   Eigen::Vector3d f_wanted = Eigen::Vector3d::Zero();
   if (in.clutch_open) {
     // Manual widening: the mass follows the tool's projection, the corridor opens to
-    // the deviation, and the constraint force is null.
-    s_ = path_->project_local(in.x, s_, p_.projection_window);
+    // the deviation, and the constraint force is null. The projection is global: with
+    // the clutch open the tool may leave the path and come back to it anywhere (Task 3's
+    // transits cut across the curve), and a local search from the old point stays
+    // behind a corner, so the corridor would re-engage far from the tool.
+    s_ = path_->project_global(in.x);
     path::Frame f;
     path_->evaluate(s_, f);
     s_dot_ = f.e_t.dot(in.x_dot);
