@@ -9,9 +9,11 @@
 #  - Task 3 uses the clutch: the activation crosses the threshold, the fixture widens
 #    (disengages) and engages again, and the rendered force never steps by more than the
 #    rate limit allows in one tick.
-# Not yet registered with ctest: in the simulated lab Task 3 with the fixture stalls after
-# the first transit (the virtual mass does not follow the tool to the next target), so
-# the run aborts that trial (issue 7, open). Run by hand: tests/sim_lab_test.sh build .
+# Not yet registered with ctest (issue 7, open): the run is not repeatable across
+# invocations yet (a trial starts on a wall-clock command, so the surgeon starts at a
+# different simulated time), and Task 3's comparison went either way in two runs (VF
+# 15 % lower tracking error in one, 6 % higher in the other). Run by hand:
+#   tests/sim_lab_test.sh build .
 # usage: sim_lab_test.sh BUILD_DIR SOURCE_DIR
 set -u
 build=$1 src=$2
