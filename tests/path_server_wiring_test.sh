@@ -151,6 +151,10 @@ PY
 
 echo "== 1b. a bad demonstration (the tool held still) is refused with its reason; the library is unchanged"
 ls "$tmp/paths" > "$tmp/before.ls"
+# A peer that answers every state with a spring holding the tool where it is (no hand):
+# the simulation keeps its full rate and the tool stays still.
+"$bin/driver_responder" --no-wrench --ticks 100000000 --timeout 120 > "$tmp/still.log" 2>&1 &
+pids+=("$!")
 "$vfctl" path record start --name still > /dev/null || fail "record start (still)"
 sleep 1
 if "$vfctl" path record stop > "$tmp/record.out" 2>&1; then fail "a still demonstration was accepted: $(cat "$tmp/record.out")"; fi
