@@ -242,6 +242,10 @@ void run(avf::ServiceContext& ctx, Params& p) {
   bool wrench_applied = false;
   robot::DriverMode last_mode = robot::DriverMode::kIdle;
   std::uint32_t missed_inputs = 0;  // of the previous tick, published with the next state
+  // Heartbeat state and text per DriverMode (kIdle, kActive, kSafe, kFault), built here.
+  const msg::ProcessState mode_state[] = {msg::PROCESS_RUNNING, msg::PROCESS_RUNNING, msg::PROCESS_DEGRADED,
+                                          msg::PROCESS_DEGRADED};
+  const std::string mode_status[] = {"idle", "active", "safe: no fresh fixture commands", "fault"};
 
   const auto stop_after = static_cast<std::uint64_t>(p.stop_after_ticks);
   std::uint64_t seq = 0;
@@ -310,12 +314,11 @@ void run(avf::ServiceContext& ctx, Params& p) {
                     std::memory_order_relaxed);
     c_saturated.store(static_cast<std::int64_t>(dc.force_saturated), std::memory_order_relaxed);
     if (driver.mode() != last_mode) {
+      // On a mode change only: set_state copies a prebuilt text for the heartbeat
+      // thread under its short lock; nothing is formatted on the tick.
       last_mode = driver.mode();
-      const bool bad = last_mode == robot::DriverMode::kSafe || last_mode == robot::DriverMode::kFault;
-      // Not from the tick: set_state only stores a string for the heartbeat thread.
-      ctx.set_state(bad ? msg::PROCESS_DEGRADED : msg::PROCESS_RUNNING,
-                    std::string(robot::to_string(last_mode)) +
-                        (last_mode == robot::DriverMode::kSafe ? ": no fresh fixture commands" : ""));
+      const auto m = static_cast<std::size_t>(last_mode);
+      ctx.set_state(mode_state[m], mode_status[m]);
     }
   }
   const robot::DriverCounters& dc = driver.counters();
