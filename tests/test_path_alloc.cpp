@@ -1,100 +1,20 @@
 // Path evaluation and projection run in the 1 kHz loop: after a warm-up they must not
-// allocate. This file replaces the global operator new (and, without AddressSanitizer,
-// malloc), so it is an executable of its own: linked into the shared unit-test binary it
-// would count every other test's allocations and collide with any other replacement.
+// allocate. This file includes alloc_counter.hpp, which replaces the global operator new
+// (and, without AddressSanitizer, malloc), so it is an executable of its own: linked into
+// the shared unit-test binary it would collide with any other replacement.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "alloc_counter.hpp"
 #include "avf/path/path.hpp"
-
-#if !defined(__SANITIZE_ADDRESS__)
-// Eigen's dynamic matrices allocate with malloc, not new: count malloc as well (glibc;
-// AddressSanitizer owns malloc, so there only operator new is counted).
-extern "C" void* __libc_malloc(std::size_t);
-#define AVF_COUNTS_MALLOC 1
-#endif
-
-namespace {
-
-void* raw_malloc(std::size_t n) {
-#ifdef AVF_COUNTS_MALLOC
-  return __libc_malloc(n);
-#else
-  return std::malloc(n);
-#endif
-}
-
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-
-void note() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-
-void* allocate(std::size_t n) {
-  note();
-  if (void* p = raw_malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-
-void* allocate_aligned(std::size_t n, std::align_val_t a) {
-  note();
-  void* p = nullptr;
-  if (posix_memalign(&p, std::max(sizeof(void*), static_cast<std::size_t>(a)), n == 0 ? 1 : n) == 0) return p;
-  throw std::bad_alloc();
-}
-
-// Counts allocations made while it lives.
-class AllocationCounter {
- public:
-  AllocationCounter() {
-    g_allocations = 0;
-    g_counting = true;
-  }
-  ~AllocationCounter() { g_counting = false; }
-  long count() const { return g_allocations.load(); }
-};
-
-}  // namespace
-
-void* operator new(std::size_t n) { return allocate(n); }
-void* operator new[](std::size_t n) { return allocate(n); }
-void* operator new(std::size_t n, std::align_val_t a) { return allocate_aligned(n, a); }
-void* operator new[](std::size_t n, std::align_val_t a) { return allocate_aligned(n, a); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  note();
-  return raw_malloc(n == 0 ? 1 : n);
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  note();
-  return raw_malloc(n == 0 ? 1 : n);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-
-#ifdef AVF_COUNTS_MALLOC
-extern "C" void* malloc(std::size_t n) {
-  note();
-  return __libc_malloc(n);
-}
-#endif
 
 namespace avf::path {
 namespace {
 
+using avf::test::AllocationCounter;
 using V = Eigen::Vector3d;
 
 TEST(PathAllocation, TheCounterSeesAllocations) {

@@ -4,31 +4,15 @@
 // invalid inputs, and no heap allocation in update().
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 
+#include "alloc_counter.hpp"
 #include "avf/fixture/virtual_fixture.hpp"
-
-namespace {
-std::atomic<bool> g_count_allocations{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// The replacement pairs malloc with free on purpose; GCC cannot see that both halves
-// are replaced together and warns at every inlined new/delete pair.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t n) {
-  if (g_count_allocations.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace avf::fixture {
 namespace {
+
+using avf::test::AllocationCounter;
 
 constexpr std::int64_t kTickNs = 1'000'000;
 
@@ -265,14 +249,16 @@ TEST_F(FixtureTest, UpdateDoesNotAllocate) {
     params_.shape = shape;
     vf_.configure(params_);
     tick(at_b(0.001));  // warm-up
-    g_allocations = 0;
-    g_count_allocations = true;
-    for (int k = 0; k < 2000; ++k) {
-      const double d = 0.004 * std::sin(k * 0.01);
-      tick({0.02 + k * 5e-5, -d, 0.5 * d}, {0.05, 0.01, 0.0}, (k / 300) % 2 == 1, {0.5, 0.1, 0});
+    long allocations = 0;
+    {
+      AllocationCounter counter;
+      for (int k = 0; k < 2000; ++k) {
+        const double d = 0.004 * std::sin(k * 0.01);
+        tick({0.02 + k * 5e-5, -d, 0.5 * d}, {0.05, 0.01, 0.0}, (k / 300) % 2 == 1, {0.5, 0.1, 0});
+      }
+      allocations = counter.count();
     }
-    g_count_allocations = false;
-    EXPECT_EQ(g_allocations.load(), 0) << "shape " << static_cast<int>(shape);
+    EXPECT_EQ(allocations, 0) << "shape " << static_cast<int>(shape);
   }
 }
 

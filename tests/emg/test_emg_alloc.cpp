@@ -1,66 +1,19 @@
 // The per-sample paths of the EMG chain allocate nothing after configure(): the
 // processor's update() (both smoothings), the sources' poll() and the Myo link's feed()
-// and poll() while streaming. This file replaces the global operator new (and, without
-// AddressSanitizer, malloc), so it is an executable of its own.
+// and poll() while streaming. This file includes alloc_counter.hpp, which replaces the
+// global operator new (and, without AddressSanitizer, malloc), so it is an executable of
+// its own.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "../alloc_counter.hpp"
 #include "avf/emg/emg_processor.hpp"
 #include "avf/emg/emg_source.hpp"
 #include "avf/emg/myo_link.hpp"
 
-#if !defined(__SANITIZE_ADDRESS__)
-extern "C" void* __libc_malloc(std::size_t);
-#define AVF_COUNTS_MALLOC 1
-#endif
-
-namespace {
-
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-
-void* allocate(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-#ifdef AVF_COUNTS_MALLOC
-  void* p = __libc_malloc(n == 0 ? 1 : n);
-#else
-  void* p = std::malloc(n == 0 ? 1 : n);
-#endif
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-
-class AllocationCounter {
- public:
-  AllocationCounter() {
-    g_allocations = 0;
-    g_counting = true;
-  }
-  ~AllocationCounter() { g_counting = false; }
-  long count() const { return g_allocations.load(); }
-};
-
-}  // namespace
-
-void* operator new(std::size_t n) { return allocate(n); }
-void* operator new[](std::size_t n) { return allocate(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-
-#ifdef AVF_COUNTS_MALLOC
-extern "C" void* malloc(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
-#endif
-
 namespace avf::emg {
 namespace {
+
+using avf::test::AllocationCounter;
 
 TEST(EmgAllocation, ProcessorAndSourcesAllocateNothingPerSample) {
   for (Smoothing sm : {Smoothing::kBoxcar, Smoothing::kExponential}) {
