@@ -141,11 +141,15 @@ vf fixture on > /dev/null || true
 read -r _ _ session < <(session_state)
 vf session stop > /dev/null 2>&1 || true
 vf status --wait 1.5 > "$out/status-final.txt" || true
+# This lab's processes (other labs may run beside it on other domains).
+ours=$(python3 -c 'import json, sys
+print(" ".join(str(p["pid"]) for p in json.load(open(sys.argv[1]))["processes"] if p.get("pid")))' "$out/status.json" 2> /dev/null || true)
 echo "== stopping the lab"
 stop_lab
 trap - INT TERM EXIT
-left=$(pgrep -f "$bin/avf-" || true)
-[ -z "$left" ] || { echo "run-sim-lab: processes left after the stop: $left" >&2; exit 1; }
+left=""
+for pid in $ours; do kill -0 "$pid" 2> /dev/null && left="$left $pid"; done
+[ -z "$left" ] || { echo "run-sim-lab: processes left after the stop:$left" >&2; exit 1; }
 
 db=$(ls -t "$out"/var/sessions/*.sqlite 2> /dev/null | head -1 || true)
 [ -n "$db" ] || { echo "run-sim-lab: no session database in $out/var/sessions" >&2; exit 1; }

@@ -4,9 +4,14 @@
 // The tick itself is avf::robot::Driver (common/robot, no DDS); this file is the shell:
 // the clock (real time on absolute deadlines, or lockstep), the topics, the backend.
 // ARCHITECTURE.md (Timing), docs/robot.md (section "robot-driver").
+//
+// COMMAND_SIM_RESET_ROBOT (simulation, while idle) puts the robot back at its start pose
+// between two ticks; RobotState.pose_resets counts it, and a reply thread answers the
+// command, so the control thread neither formats nor waits for anything.
 #include <atomic>
 #include <cmath>
 #include <memory>
+#include <thread>
 
 #include "avf/dds/types.hpp"
 #include "avf/mailbox.hpp"
@@ -130,6 +135,7 @@ struct WrenchSlot {
 struct PedalSlot {
   bool pressed;
   std::int64_t received_ns;  // monotonic
+  std::int64_t stamp_ns;     // the sender's
 };
 
 void run(avf::ServiceContext& ctx, Params& p) {
@@ -187,7 +193,7 @@ void run(avf::ServiceContext& ctx, Params& p) {
     wrenches.put(s);
   });
   dds::Reader<msg::Pedal> pedal_reader(ctx.participant(), [&](const msg::Pedal& m, const auto&) {
-    pedal.put({m.pressed(), monotonic_ns()});
+    pedal.put({m.pressed(), monotonic_ns(), m.stamp_ns()});
   });
 
   const auto rt = apply_realtime({.lock_memory = p.lock_memory,
@@ -195,6 +201,45 @@ void run(avf::ServiceContext& ctx, Params& p) {
                                   .cpu = static_cast<int>(p.cpu)});
   for (const auto& a : rt.applied) ctx.log().info("real-time: {}", a);
   for (const auto& f : rt.failed) ctx.log().warn("real-time: {}", f);
+
+  // COMMAND_SIM_RESET_ROBOT: the listener hands the command id to the control thread,
+  // which performs it between two ticks and hands back the outcome; the reply thread
+  // answers.
+  std::atomic<std::uint64_t> reset_request{0};
+  std::atomic<std::uint64_t> reset_done_id{0};
+  std::atomic<int> reset_outcome{0};  // index into reset_texts
+  const std::string reset_texts[] = {"robot at its start pose", "refused: the driver is not idle (release the pedal)",
+                                     "refused: the backend is not the simulation", "refused: the restart failed"};
+  std::uint32_t pose_resets = 0;
+  dds::Writer<msg::CommandReply> reply_writer(ctx.participant());
+  dds::Reader<msg::SessionCommand> command_reader(ctx.participant(), [&](const msg::SessionCommand& c, const auto&) {
+    if (c.kind() == msg::COMMAND_SIM_RESET_ROBOT && (c.target().size() == 0 || c.target() == "robot-driver"))
+      reset_request.store(c.command_id() == 0 ? 1 : c.command_id());
+  });
+  std::atomic<bool> loop_done{false};
+  std::thread reply_thread([&] {
+    while (!loop_done.load() && ctx.wait_for_stop(std::chrono::milliseconds(5))) {
+      const std::uint64_t id = reset_done_id.exchange(0);
+      if (id == 0) continue;
+      const int o = reset_outcome.load();
+      msg::CommandReply r;
+      r.stamp_ns(wall_clock_ns());
+      r.command_id(id);
+      r.responder("robot-driver");
+      r.ok(o == 0);
+      r.message(reset_texts[o]);
+      reply_writer.write(r);
+      ctx.log().info("sim reset: {}", reset_texts[o]);
+    }
+  });
+  struct JoinOnExit {
+    std::thread& t;
+    std::atomic<bool>& done;
+    ~JoinOnExit() {
+      done.store(true);
+      if (t.joinable()) t.join();
+    }
+  } join_reply{reply_thread, loop_done};
 
   msg::RobotState state;
   const auto period_ns = static_cast<std::int64_t>(std::llround(p.driver.period_s * 1e9));
@@ -242,6 +287,8 @@ void run(avf::ServiceContext& ctx, Params& p) {
   bool wrench_applied = false;
   robot::DriverMode last_mode = robot::DriverMode::kIdle;
   std::uint32_t missed_inputs = 0;  // of the previous tick, published with the next state
+  bool pedal_pressed = false;       // the pedal in use
+  std::int64_t pedal_alive_ns = 0;  // monotonic arrival of the newest pedal sample
   // Heartbeat state and text per DriverMode (kIdle, kActive, kSafe, kFault), built here.
   const msg::ProcessState mode_state[] = {msg::PROCESS_RUNNING, msg::PROCESS_RUNNING, msg::PROCESS_DEGRADED,
                                           msg::PROCESS_DEGRADED};
@@ -255,6 +302,7 @@ void run(avf::ServiceContext& ctx, Params& p) {
     if (seq > 0 || !sensed_first) driver.sense(seq);
     fill_state(driver.snapshot(), state);
     state.missed_inputs(missed_inputs);
+    state.pose_resets(pose_resets);
     current_tick.store(seq, std::memory_order_release);
     if (seq > 0 || !answered) state_writer.write(state);  // state 0 was answered in the handshake
 
@@ -296,14 +344,39 @@ void run(avf::ServiceContext& ctx, Params& p) {
 
     bool enable = true;
     if (use_pedal) {
+      // Lockstep: a pedal stamped with this very tick's time was written in answer to this
+      // tick's state (sim-operator) and counts from the next tick, whether it arrived
+      // before or after this tick's other inputs: the run does not depend on which.
       PedalSlot ps{};
-      enable = pedal.read(ps) && ps.pressed && monotonic_ns() - ps.received_ns <= pedal_timeout_ns;
+      if (pedal.read(ps)) {
+        pedal_alive_ns = ps.received_ns;
+        if (!(lockstep && ps.stamp_ns == driver.snapshot().stamp_ns)) {
+          pedal_pressed = ps.pressed;
+        }
+      }
+      enable = pedal_pressed && pedal_alive_ns != 0 && monotonic_ns() - pedal_alive_ns <= pedal_timeout_ns;
     }
     robot::FixtureInput in;
     if (have_cmd) {
       in = {.received = true, .seq = cmd.seq, .f_ve = Eigen::Vector3d(cmd.f), .engaged = cmd.engaged};
     }
     driver.act(in, enable);
+
+    // Between this tick and the next: a requested reset of the simulated robot.
+    if (const std::uint64_t id = reset_request.exchange(0); id != 0) {
+      int outcome = 0;
+      if (p.backend != "sim") {
+        outcome = 2;
+      } else if (driver.mode() != robot::DriverMode::kIdle) {
+        outcome = 1;
+      } else {
+        plant.reposition();
+        outcome = driver.restart().empty() ? 0 : 3;
+        if (outcome == 0) ++pose_resets;
+      }
+      reset_outcome.store(outcome);
+      reset_done_id.store(id);
+    }
 
     const robot::DriverCounters& dc = driver.counters();
     c_missed.store(static_cast<std::int64_t>(dc.missed_commands), std::memory_order_relaxed);

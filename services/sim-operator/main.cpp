@@ -8,7 +8,16 @@
 // when the latched SessionState says one is active (or at once with `autostart`), and
 // when the task is done the surgeon sends COMMAND_TRIAL_STOP "completed" to
 // experiment-logger and goes idle: pedal released, the hand holding the tool.
+//
+// Repeatable trials (reset_robot): before a trial the robot is put back at its start
+// pose (COMMAND_SIM_RESET_ROBOT to robot-driver); at the first RobotState that shows the
+// reset (pose_resets changed) the hand takes hold there afresh, and the task starts
+// settle_s of simulated time later. With the seeded surgeon, lockstep and the pedal
+// written in the listener just before the HandWrench of its tick, a trial does not
+// depend on when its command arrived (only the EMG chain's timing remains wall-clock).
 #include <map>
+#include <mutex>
+#include <optional>
 #include <sstream>
 
 #include <cmath>
@@ -26,6 +35,9 @@ struct Params {
   std::string autostart_subject = "S01";
   double drive_period_s = 0.005;
   double pedal_period_s = 0.05;
+  bool reset_robot = true;
+  double settle_s = 0.5;
+  double reset_timeout_s = 3.0;
   std::string subjects_text = "S01:1:0.5,S02:2:0.3,S03:3:0.7";  // id:seed:skill,...
   sim::SurgeonParams surgeon;
   std::map<std::string, std::pair<std::uint64_t, double>> subjects;
@@ -39,7 +51,14 @@ struct Params {
       s.number("drive_period_s", drive_period_s, {.min = 0.001, .max = 0.1}, "s",
                "muscle drive published every this much simulated time");
       s.number("pedal_period_s", pedal_period_s, {.min = 0.01, .max = 0.5}, "s",
-               "pedal republished at least this often (wall clock)");
+               "pedal republished at least this often (simulated time; wall time while no robot state arrives)");
+      s.boolean("reset_robot", reset_robot,
+                "before each trial ask robot-driver to put the robot back at its start pose (simulation), "
+                "so that every trial starts from the same state");
+      s.number("settle_s", settle_s, {.min = 0.0, .max = 10.0}, "s",
+               "simulated time the hand holds the tool at the reset pose before the task starts");
+      s.number("reset_timeout_s", reset_timeout_s, {.min = 0.1, .max = 60.0}, "s",
+               "wall-clock wait for robot-driver's answer; without one the trial starts where the tool is");
       s.string("subjects", subjects_text, "subject table id:seed:skill, comma separated (skill in [0, 1])");
       s.section("surgeon", "the model (common/sim/include/avf/sim/surgeon.hpp)",
                 [this](config::Section& m) { surgeon.declare(m); });
@@ -106,7 +125,6 @@ void run(ServiceContext& ctx, Params& p) {
   std::mutex status_mutex;
   std::string status = "idle";
   std::atomic<bool> pedal_pressed{false};
-  std::atomic<bool> pedal_changed{false};
   std::atomic<int> completed_task{0};
   std::atomic<double> completed_duration_s{0.0};
   std::atomic<int> completed_marks{0};
@@ -127,6 +145,22 @@ void run(ServiceContext& ctx, Params& p) {
   // simulated time; during `rest` it keeps its resting drive.
   std::atomic<double> mvc_request_s{0.0};
   std::int64_t mvc_until_ns = 0;
+  // Trial start with a reset of the simulated robot (reset_robot).
+  enum class Start { kNone, kAwaitReset, kSettle };
+  Start starting = Start::kNone;
+  std::uint32_t resets_seen = 0;
+  std::int64_t settle_until_ns = 0;
+  std::atomic<bool> reset_wanted{false};
+  std::atomic<bool> reset_failed{false};
+  // Pedal: written in the listener (before the tick's HandWrench, so robot-driver has it
+  // for the same tick); the main loop only fills in while no RobotState arrives.
+  msg::Pedal pedal;
+  pedal.source("sim-operator");
+  std::atomic<std::uint64_t> pedal_seq{0};
+  std::atomic<std::int64_t> last_pedal_ns{0};  // monotonic, of the last pedal written
+  bool pedal_out = false;
+  std::int64_t next_pedal_sim_ns = 0;
+  const auto pedal_period_ns = static_cast<std::int64_t>(p.pedal_period_s * 1e9);
   if (p.autostart > 0) {
     const auto& s = p.subjects.at(p.autostart_subject);
     request_box.put({true, static_cast<int>(p.autostart), s.first, s.second});
@@ -139,24 +173,57 @@ void run(ServiceContext& ctx, Params& p) {
     in.in_contact = s.in_contact();
     in.contact_force = s.contact_force();
     TrialRequest r;
+    auto start_task = [&] {
+      sp.seed = current.seed;
+      sp.skill = current.skill;
+      surgeon.configure(sp);  // validated at start-up; only seed and skill change
+      surgeon.start(tasks[static_cast<std::size_t>(current.task)], in);
+      reported_done = false;
+      starting = Start::kNone;
+    };
     if (request_box.try_take(r, request_seen)) {
-      if (r.active && !current.active && r.task >= 1 && r.task <= 3) {
-        sp.seed = r.seed;
-        sp.skill = r.skill;
-        surgeon.configure(sp);  // validated at start-up; only seed and skill change
-        surgeon.start(tasks[static_cast<std::size_t>(r.task)], in);
-        reported_done = false;
-      } else if (!r.active && current.active) {
+      const bool was_active = current.active;
+      current = r;
+      if (r.active && !was_active && r.task >= 1 && r.task <= 3) {
+        if (p.reset_robot) {
+          starting = Start::kAwaitReset;
+          resets_seen = s.pose_resets();
+          reset_failed.store(false);
+          reset_wanted.store(true);
+        } else {
+          start_task();
+        }
+      } else if (!r.active && was_active) {
+        starting = Start::kNone;
         surgeon.stop(in);
       }
-      current = r;
     }
+    if (starting == Start::kAwaitReset) {
+      if (s.pose_resets() != resets_seen) {
+        surgeon.rest_at(in);
+        settle_until_ns = s.stamp_ns() + static_cast<std::int64_t>(p.settle_s * 1e9);
+        starting = Start::kSettle;
+      } else if (reset_failed.load()) {
+        start_task();  // no reset: from where the tool is
+      }
+    }
+    if (starting == Start::kSettle && s.stamp_ns() >= settle_until_ns) start_task();
     surgeon.update(in, out);
     if (const double mvc = mvc_request_s.exchange(0.0); mvc > 0)
       mvc_until_ns = s.stamp_ns() + static_cast<std::int64_t>((mvc + 1.5) * 1e9);
     if (s.stamp_ns() < mvc_until_ns) {
       out.drive.setOnes();
       out.co_contraction = 1.0;
+    }
+    if (out.pedal != pedal_out || s.stamp_ns() >= next_pedal_sim_ns) {
+      pedal_out = out.pedal;
+      next_pedal_sim_ns = s.stamp_ns() + pedal_period_ns;
+      pedal.stamp_ns(s.stamp_ns());
+      pedal.seq(pedal_seq.fetch_add(1));
+      pedal.pressed(out.pedal);
+      pedal_pressed.store(out.pedal);
+      pedal_writer.write(pedal);
+      last_pedal_ns.store(monotonic_ns());
     }
     wrench.stamp_ns(s.stamp_ns());
     wrench.seq(s.seq());
@@ -172,10 +239,6 @@ void run(ServiceContext& ctx, Params& p) {
       for (std::size_t c = 0; c < 8; ++c) drive.drive()[c] = out.drive[static_cast<int>(c)];
       drive.co_contraction(out.co_contraction);
       drive_writer.write(drive);
-    }
-    if (pedal_pressed.load(std::memory_order_relaxed) != out.pedal) {
-      pedal_pressed.store(out.pedal);
-      pedal_changed.store(true);
     }
     if (out.done && !reported_done) {
       reported_done = true;
@@ -217,23 +280,59 @@ void run(ServiceContext& ctx, Params& p) {
           ctx.log().info("EMG calibration: contracting fully for {} s (+1.5 s settle) of simulated time", c.value());
         }
       });
-  msg::Pedal pedal;
-  pedal.source("sim-operator");
-  std::uint64_t pedal_seq = 0;
+  // Answers of robot-driver to COMMAND_SIM_RESET_ROBOT.
+  std::mutex reply_mutex;
+  std::uint64_t reset_command_id = 0;
+  std::optional<std::pair<bool, std::string>> reset_reply;
+  dds::Reader<msg::CommandReply> reply_reader(ctx.participant(), [&](const msg::CommandReply& r, const auto&) {
+    std::lock_guard lock(reply_mutex);
+    if (reset_command_id != 0 && r.command_id() == reset_command_id)
+      reset_reply = std::make_pair(r.ok(), r.message().to_string());
+  });
+  msg::Pedal idle_pedal;
+  idle_pedal.source("sim-operator");
   std::uint64_t command_id = static_cast<std::uint64_t>(wall_clock_ns());
-  const auto pedal_period = std::chrono::nanoseconds(static_cast<std::int64_t>(p.pedal_period_s * 1e9));
   ctx.ready(p.autostart > 0 ? "autostart task " + std::to_string(p.autostart) : "idle: waiting for a trial");
-  std::int64_t last_pedal_ns = 0;
   std::string shown;
+  std::int64_t reset_deadline_ns = 0;
   while (!ctx.stop_requested()) {
     ctx.wait_for_stop(std::chrono::milliseconds(5));
     const std::int64_t now = monotonic_ns();
-    if (pedal_changed.exchange(false) || now - last_pedal_ns >= pedal_period.count()) {
-      last_pedal_ns = now;
-      pedal.stamp_ns(wall_clock_ns());
-      pedal.seq(pedal_seq++);
-      pedal.pressed(pedal_pressed.load());
-      pedal_writer.write(pedal);
+    if (now - last_pedal_ns.load() >= pedal_period_ns) {  // no RobotState: keep the pedal alive
+      last_pedal_ns.store(now);
+      idle_pedal.stamp_ns(wall_clock_ns());
+      idle_pedal.seq(pedal_seq.fetch_add(1));
+      idle_pedal.pressed(pedal_pressed.load());
+      pedal_writer.write(idle_pedal);
+    }
+    if (reset_wanted.exchange(false)) {
+      msg::SessionCommand c;
+      c.stamp_ns(wall_clock_ns());
+      c.command_id(++command_id);
+      c.kind(msg::COMMAND_SIM_RESET_ROBOT);
+      c.target("robot-driver");
+      {
+        std::lock_guard lock(reply_mutex);
+        reset_command_id = command_id;
+        reset_reply.reset();
+      }
+      command_writer.write(c);
+      reset_deadline_ns = now + static_cast<std::int64_t>(p.reset_timeout_s * 1e9);
+    }
+    if (reset_deadline_ns != 0) {
+      std::optional<std::pair<bool, std::string>> reply;
+      {
+        std::lock_guard lock(reply_mutex);
+        reply = reset_reply;
+      }
+      if (reply || now >= reset_deadline_ns) {
+        reset_deadline_ns = 0;
+        if (!reply || !reply->first) {
+          ctx.log().warn("robot-driver did not reset the robot ({}): the trial starts where the tool is",
+                         reply ? reply->second : "no answer within " + std::to_string(p.reset_timeout_s) + " s");
+          reset_failed.store(true);
+        }
+      }
     }
     if (const int done = completed_task.exchange(0); done > 0) {
       c_trials.fetch_add(1);

@@ -65,6 +65,9 @@ void usage(std::ostream& os) {
         "        runs the EMG chain on a recording (MAV per channel, gamma, clutch), offline.\n"
         "  fixture on | off\n"
         "        switch the fixture (free-motion trials run with it off).\n"
+        "  robot reset\n"
+        "        simulation: robot-driver puts the robot back at its start pose, at rest\n"
+        "        (refused unless the driver is idle: pedal released).\n"
         "  path fit DEMO.csv -o PATH.json [--name N] [--closed] [--resample-step M]\n"
         "           [--smoothing M] [--table-step M]\n"
         "        fits a path to a demonstration (columns t,x,y,z,ax,ay,az), offline.\n"
@@ -314,7 +317,7 @@ int send_command(dds::Participant& participant, msg::SessionCommand cmd, double 
   // side of the match a moment.
   {
     static constexpr const char* kReaders[] = {"experiment-logger", "fixture-controller", "path-server",
-                                               "intent-estimator", "sim-operator"};
+                                               "intent-estimator", "sim-operator", "robot-driver"};
     std::mutex hm;
     std::set<std::string> alive;
     dds::Reader<msg::Heartbeat> hb_reader(participant, [&](const msg::Heartbeat& hb, const auto&) {
@@ -450,6 +453,17 @@ int cmd_fixture(dds::Participant& participant, const std::vector<std::string>& a
   return kExitUsage;
 }
 
+int cmd_robot(dds::Participant& participant, const std::vector<std::string>& args) {
+  if (args.size() == 1 && args[0] == "reset") {
+    msg::SessionCommand c;
+    c.kind(msg::COMMAND_SIM_RESET_ROBOT);
+    c.target("robot-driver");
+    return send_command(participant, c);
+  }
+  std::cerr << "vfctl robot: reset\n";
+  return kExitUsage;
+}
+
 // Session and trial commands of experiment-logger (issue 7). Arguments are checked here
 // too, so a typo is reported before anything goes over DDS.
 int cmd_session(dds::Participant& participant, const std::vector<std::string>& args) {
@@ -570,6 +584,7 @@ int main(int argc, char** argv) {
     if (command == "path") return avf::cmd_path(participant, rest);
     if (command == "fixture") return avf::cmd_fixture(participant, rest);
     if (command == "emg") return avf::cmd_emg(participant, rest);
+    if (command == "robot") return avf::cmd_robot(participant, rest);
     if (command == "session") return avf::cmd_session(participant, rest);
     if (command == "trial") return avf::cmd_trial(participant, rest);
     std::cerr << "vfctl: unknown command '" << command << "'\n";

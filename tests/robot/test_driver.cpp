@@ -283,5 +283,52 @@ TEST_F(DriverTest, SameInputsGiveTheSameTrajectory) {
   EXPECT_GT(std::abs(a[a.size() - 2] - a[1]), 1e-3);
 }
 
+TEST_F(DriverTest, RestartAfterARepositionRepeatsAFreshStartExactly) {
+  // The simulated lab starts every trial from the start pose: SimPlant::reposition() and
+  // Driver::restart() in the middle of a run must give what a fresh plant and driver give
+  // (torque noise included), with the clock going on.
+  SimParams sim;
+  sim.period_s = params.period_s;
+  sim.plane.enabled = false;
+  ASSERT_GT(sim.torque_noise, 0.0);  // the default: the noise must restart from its seed too
+  plant.configure(miro(), sim);
+  plant.reset();
+  start();
+  auto segment = [this](std::vector<double>& tips, std::vector<std::int64_t>& stamps) {
+    for (int i = 0; i < 400; ++i, ++seq) {
+      driver.sense(seq);
+      plant.set_hand_wrench(Eigen::Vector3d(2.0 * std::sin(0.01 * i), 1.0, -0.5));
+      const Eigen::Vector3d f = -150.0 * (driver.snapshot().tip - Eigen::Vector3d(0.50, 0.0, 0.06));
+      driver.act({.received = true, .seq = seq, .f_ve = f, .engaged = true}, i >= 50);
+      for (int k = 0; k < 3; ++k) tips.push_back(driver.snapshot().tip(k));
+      for (int k = 0; k < 3; ++k) tips.push_back(driver.snapshot().f_h(k));
+      stamps.push_back(driver.snapshot().stamp_ns);
+    }
+  };
+  std::vector<double> a, b;
+  std::vector<std::int64_t> ta, tb;
+  segment(a, ta);
+  // Elsewhere, then refused while the enable is held.
+  plant.set_hand_wrench(Eigen::Vector3d(-3.0, 2.0, 0.0));
+  const Eigen::Vector3d none = Eigen::Vector3d::Zero();
+  ticks(300, &none, true);
+  EXPECT_EQ(driver.restart(), "the driver is active, not idle");
+  const Eigen::Vector3d moved = driver.snapshot().tip;
+  ticks(5, &none, false);
+  plant.set_hand_wrench(Eigen::Vector3d::Zero());
+  EXPECT_GT((moved - Eigen::Vector3d(a[0], a[1], a[2])).norm(), 5e-3);  // the tool really went elsewhere
+  const auto missed = driver.counters().missed_commands;
+  plant.reposition();
+  ASSERT_EQ(driver.restart(), "");
+  EXPECT_EQ(driver.mode(), DriverMode::kIdle);
+  EXPECT_EQ(driver.counters().missed_commands, missed);  // counters are kept
+  segment(b, tb);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << "sample " << i / 6 << ", value " << i % 6;
+  EXPECT_GT(tb.front(), ta.back());  // the clock went on
+  const std::size_t last = a.size() - 6;
+  EXPECT_GT(std::hypot(a[last] - a[0], a[last + 1] - a[1], a[last + 2] - a[2]), 5e-4);  // the segment moved the tool
+}
+
 }  // namespace
 }  // namespace avf::robot

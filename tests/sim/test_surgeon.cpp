@@ -124,6 +124,62 @@ TEST(Surgeon, TheSameSeedRepeatsExactlyAndAnotherSeedDiffers) {
   EXPECT_GT(ac, 0.01);  // N
 }
 
+TEST(Surgeon, RestAtForgetsEverythingBeforeIt) {
+  // What the simulated lab relies on after robot-driver put the robot back at its start
+  // pose: rest_at() there, then a trial, gives what a fresh surgeon gives from there.
+  const auto t1 = task(1), t2 = task(2);
+  const Eigen::Vector3d pose(0.50, 0.0, 0.06);
+  auto trial = [&](SimulatedSurgeon& s, std::int64_t t0, std::vector<double>& out) {
+    SurgeonInput in;
+    in.tip_position = pose;
+    in.stamp_ns = t0;
+    s.rest_at(in);
+    SurgeonOutput o;
+    for (int k = 1; k <= 300; ++k) {  // the settle time: holding still
+      in.stamp_ns = t0 + std::int64_t{k} * 1'000'000;
+      s.update(in, o);
+    }
+    s.start(t1, in);
+    for (int k = 301; k <= 2300; ++k) {
+      in.stamp_ns = t0 + std::int64_t{k} * 1'000'000;
+      in.tip_position = pose + 0.3 * (o.intended - pose);  // a tool that follows a little
+      in.tip_velocity = Eigen::Vector3d(1e-3 * std::sin(k * 0.01), 0.0, 0.0);
+      s.update(in, o);
+      for (int i = 0; i < 3; ++i) out.push_back(o.force(i));
+      out.push_back(o.drive(0));
+    }
+  };
+  SimulatedSurgeon used;
+  used.configure(subject(5));
+  {  // a task 2 trial that ends somewhere else, pressing, moving
+    SurgeonInput in;
+    in.tip_position = Eigen::Vector3d(0.47, 0.02, 0.05);
+    SurgeonOutput o;
+    used.start(t2, in);
+    for (int k = 1; k <= 4000; ++k) {
+      in.stamp_ns = std::int64_t{k} * 1'000'000;
+      in.tip_position += Eigen::Vector3d(2e-6, -1e-6, 0.0);
+      in.tip_velocity = Eigen::Vector3d(k < 3990 ? 2e-3 : 0.05, -1e-3, 0.0);  // ends with a jolt
+      in.in_contact = k > 2000;
+      in.contact_force = in.in_contact ? 1.5 : 0.0;
+      used.update(in, o);
+    }
+  }
+  SimulatedSurgeon fresh;
+  fresh.configure(subject(5));
+  std::vector<double> a, b;
+  trial(used, 4'001'000'000, a);
+  trial(fresh, 9'000'000'000, b);
+  ASSERT_EQ(a.size(), b.size());
+  double worst = 0, moved = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    worst = std::max(worst, std::abs(a[k] - b[k]));
+    moved = std::max(moved, std::abs(a[k]));
+  }
+  EXPECT_EQ(worst, 0.0);
+  EXPECT_GT(moved, 0.5);  // N: the hand did push (not a vacuous comparison)
+}
+
 TEST(Surgeon, HandForceFollowsTheImpedanceLaw) {
   SurgeonParams p = subject(1);
   p.hand.stiffness = 300;

@@ -118,6 +118,35 @@ std::string Driver::start() {
   return "";
 }
 
+std::string Driver::restart() {
+  if (mode_ != DriverMode::kIdle) return std::string("the driver is ") + to_string(mode_) + ", not idle";
+  BackendState bs;
+  Kinematics k;
+  if (!backend_->read(bs)) return std::string("backend '") + backend_->name() + "' gave no joint state";
+  if (!bs.q.allFinite() || !bs.qd.allFinite() || !model_.compute(bs.q, bs.qd, k))
+    return "the model could not be evaluated at the new pose";
+  const Eigen::Vector3d trocar = controller_.trocar_point();
+  const Eigen::Vector3d d = trocar - k.p_tcp;
+  const double miss = (d - d.dot(k.tool_axis) * k.tool_axis).norm();
+  if (miss > p_.trocar_max_start_error) return "the tool does not pass through the trocar at the new pose";
+  if (!controller_.reset(k, trocar)) return "the controller could not take the new pose as reference";
+  bs_ = bs;
+  k_ = k;
+  estimator_.reset(k_);
+  safety_.reset();
+  out_ = ControllerOutput{};
+  estimate_ = ForceEstimate{};
+  snap_.applied_f_ve.setZero();
+  snap_.enabled = false;
+  have_valid_ = false;
+  safe_ = false;
+  f_last_valid_.setZero();
+  consecutive_missed_ = 0;
+  tau_ = k_.g;
+  state_ok_ = true;
+  return "";
+}
+
 bool Driver::sense(std::uint64_t seq) {
   seq_ = seq;
   ++counters_.ticks;

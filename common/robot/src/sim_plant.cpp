@@ -97,6 +97,14 @@ void SimPlant::reset(const VectorJ& q_in, const VectorJ& qd_in) {
   s_.tau_measured = k_.g;
 }
 
+void SimPlant::reposition() {
+  const double t = s_.t;
+  reset();
+  s_.t = t;
+  rng_.seed(static_cast<std::uint64_t>(p_.seed));
+  noise_.reset();
+}
+
 void SimPlant::set_hand_wrench(const Eigen::Vector3d& force, const Eigen::Vector3d& moment) {
   s_.f_hand_base = force.allFinite() ? force : Eigen::Vector3d::Zero();
   s_.m_hand_base = moment.allFinite() ? moment : Eigen::Vector3d::Zero();

@@ -378,6 +378,23 @@ void SimulatedSurgeon::stop(const SurgeonInput& measured) {
   c_target_ = p_.muscle.rest;
 }
 
+void SimulatedSurgeon::rest_at(const SurgeonInput& measured) {
+  stop(measured);
+  done_ = false;
+  reseed(0);
+  have_v_ = false;
+  v_prev_.setZero();
+  accel_.setZero();
+  press_ = 0;
+  push_.setZero();
+  effort_ = 0;
+  correction_.setZero();
+  offset_.setZero();
+  pedal_down_ = false;
+  have_stamp_ = true;
+  last_ns_ = measured.stamp_ns;
+}
+
 void SimulatedSurgeon::begin_step() {
   step_t_ = 0;
   dwell_ = 0;

@@ -17,6 +17,7 @@ template <class V> void visit_fields(msg::RobotState& m, V& v) {
   AVF_F(tau_measured); AVF_F(tau_commanded); AVF_F(tip_position); AVF_F(tip_velocity);
   AVF_F(tool_axis); AVF_F(f_h); AVF_F(trocar_error); AVF_F(trocar_rotation_error);
   AVF_F(in_contact); AVF_F(contact_force); AVF_F(applied_f_ve); AVF_F(missed_inputs);
+  AVF_F(pose_resets);
 }
 template <class V> void visit_fields(msg::FixtureCommand& m, V& v) {
   AVF_F(stamp_ns); AVF_F(seq); AVF_F(f_ve); AVF_F(engaged); AVF_F(path_version);

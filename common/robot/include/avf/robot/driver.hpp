@@ -119,6 +119,12 @@ class Driver {
   // Returns "" or why the driver cannot start (no state, state not finite, the tool not
   // in the trocar).
   std::string start();
+  // After the backend moved the robot while the driver ran (the simulation put it back
+  // at its start pose): the references, the force estimate and the limits start again
+  // from the pose it reads now; counters are kept, the trocar point stays (the tool must
+  // still pass through it). Only while IDLE. Returns "" or why not (nothing changed then
+  // except that the state was read).
+  std::string restart();
 
   bool sense(std::uint64_t seq);   // false: the backend gave no state (previous one kept)
   const DriverSnapshot& snapshot() const { return snap_; }

@@ -85,6 +85,10 @@ class SimPlant {
   // Joint state to start from (velocity zero if omitted).
   void reset(const VectorJ& q, const VectorJ& qd = VectorJ::Zero());
   void reset() { reset(VectorJ(p_.initial_q)); }
+  // Back at initial_q, at rest, in the middle of a run: the clock goes on (stamps stay
+  // monotonic) and the torque noise starts again from its seed, so what follows is the
+  // same whenever it is called (the simulated lab starts each trial from here).
+  void reposition();
 
   // Inputs held until changed: the hand wrench at the tip (base frame, on the tool).
   void set_hand_wrench(const Eigen::Vector3d& force, const Eigen::Vector3d& moment = Eigen::Vector3d::Zero());

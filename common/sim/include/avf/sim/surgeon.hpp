@@ -187,6 +187,11 @@ class SimulatedSurgeon {
   // Ends the trial (or never started one): the hand holds the tool where it is,
   // muscles at rest, pedal released.
   void stop(const SurgeonInput& measured);
+  // The simulation moved the robot under the hand (put it back at its start pose): the
+  // hand takes hold of the tool where it is now with nothing carried over (filters,
+  // pressing, feed-forward, muscles at rest, noise processes from the seed), so what
+  // follows depends only on that pose. Ends a running trial as stop() does.
+  void rest_at(const SurgeonInput& measured);
 
   // One step at in.stamp_ns. No allocation, no exceptions.
   void update(const SurgeonInput& in, SurgeonOutput& out);
