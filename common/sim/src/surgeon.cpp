@@ -416,8 +416,14 @@ void SimulatedSurgeon::begin_step() {
   const bool aims = st.target >= 0 &&
                     (st.phase == Phase::kMove || st.phase == Phase::kTouchDown || st.phase == Phase::kMark);
   if (aims && st.target != aim_for_) {
+    // From its own stream per (seed, task, target): the same subject misjudges the same
+    // target by the same amount in both conditions, however long the trial took to get
+    // there (the main stream's position depends on the number of ticks).
     const double sd = p_.motion.aim_error_sd * noise_scale_;
-    aim_target_ = Eigen::Vector2d(sd * normal_(rng_), sd * normal_(rng_));
+    std::mt19937_64 aim_rng(p_.seed ^ (0xA5A5A5A5ULL + 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(
+                                                              1000 * task_->task + st.target)));
+    std::normal_distribution<double> aim_normal(0.0, 1.0);
+    aim_target_ = Eigen::Vector2d(sd * aim_normal(aim_rng), sd * aim_normal(aim_rng));
     aim_for_ = st.target;
   }
   if (!aims) {
