@@ -9,9 +9,28 @@
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
+    <!-- UDP only (loopback on one machine), no shared-memory transport: Fast DDS 2.9's
+         shared-memory transport can destroy and recreate a live process's port when
+         that process does not answer the port health check in time (a loaded
+         machine), and a process restarted while others ran then heard nobody, or no
+         reliable topic (seen in the test sim_lab_logger_kill before this change).
+         Data sharing, used by the 1 kHz control topics, does not depend on it. -->
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>avf_udp</transport_id>
+        <type>UDPv4</type>
+        <!-- 4 MB (Linux's rmem_max here; the kernel caps a larger request): the default
+             208 kB holds about 30 ms of the logger's 1 kHz topics, and a logger
+             descheduled longer on a loaded machine lost samples. -->
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+      </transport_descriptor>
+    </transport_descriptors>
     <participant profile_name="avf_participant" is_default_profile="true">
       <rtps>
         <name>avf</name>
+        <userTransports><transport_id>avf_udp</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>
             <!-- A killed process is forgotten within 3 s, so its restart is clean. -->

@@ -97,8 +97,9 @@ class LogReader : private fdds::DataReaderListener {
       if (rl.max_samples_per_instance > 0 && rl.max_samples_per_instance < min_depth) rl.max_samples_per_instance = min_depth;
       // Data sharing reads samples out of the writer's own history, which the control
       // profile keeps at one sample: a listener a few milliseconds late finds them
-      // overwritten. Over the (shared-memory) transport every sample is delivered into
-      // this reader's deeper history instead; the writer still never waits for it.
+      // overwritten. Over the transport (UDP loopback with 4 MB socket buffers,
+      // configs/qos/avf_qos.xml) every sample is delivered into this reader's deeper
+      // history instead; the writer still never waits for it.
       qos.data_sharing().off();
     }
     reader_ = p.subscriber().create_datareader(&topic, qos, this, fdds::StatusMask::data_available());
