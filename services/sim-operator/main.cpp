@@ -38,6 +38,7 @@ struct Params {
   bool reset_robot = true;
   double settle_s = 0.5;
   double reset_timeout_s = 3.0;
+  double stop_retry_s = 2.0;
   std::string subjects_text = "S01:1:0.5,S02:2:0.3,S03:3:0.7";  // id:seed:skill,...
   sim::SurgeonParams surgeon;
   std::map<std::string, std::pair<std::uint64_t, double>> subjects;
@@ -59,6 +60,8 @@ struct Params {
                "simulated time the hand holds the tool at the reset pose before the task starts");
       s.number("reset_timeout_s", reset_timeout_s, {.min = 0.1, .max = 60.0}, "s",
                "wall-clock wait for robot-driver's answer; without one the trial starts where the tool is");
+      s.number("stop_retry_s", stop_retry_s, {.min = 0.1, .max = 60.0}, "s",
+               "a trial stop without experiment-logger's answer is sent again after this long (10 times at most)");
       s.string("subjects", subjects_text, "subject table id:seed:skill, comma separated (skill in [0, 1])");
       s.section("surgeon", "the model (common/sim/include/avf/sim/surgeon.hpp)",
                 [this](config::Section& m) { surgeon.declare(m); });
@@ -254,7 +257,9 @@ void run(ServiceContext& ctx, Params& p) {
     }
   });
 
+  std::atomic<std::uint32_t> session_trial{0};  // trial_id while a trial is active, else 0
   dds::Reader<msg::SessionState> session_reader(ctx.participant(), [&](const msg::SessionState& s, const auto&) {
+    session_trial.store(s.trial_active() ? s.trial_id() : 0u);
     if (p.autostart > 0) return;
     TrialRequest r;
     r.active = s.trial_active();
@@ -281,14 +286,24 @@ void run(ServiceContext& ctx, Params& p) {
         }
       });
   // Answers of robot-driver to COMMAND_SIM_RESET_ROBOT.
+  // ... and of experiment-logger to COMMAND_TRIAL_STOP.
   std::mutex reply_mutex;
-  std::uint64_t reset_command_id = 0;
-  std::optional<std::pair<bool, std::string>> reset_reply;
+  std::uint64_t reset_command_id = 0, stop_command_id = 0;
+  std::optional<std::pair<bool, std::string>> reset_reply, stop_reply;
   dds::Reader<msg::CommandReply> reply_reader(ctx.participant(), [&](const msg::CommandReply& r, const auto&) {
     std::lock_guard lock(reply_mutex);
     if (reset_command_id != 0 && r.command_id() == reset_command_id)
       reset_reply = std::make_pair(r.ok(), r.message().to_string());
+    if (stop_command_id != 0 && r.command_id() == stop_command_id)
+      stop_reply = std::make_pair(r.ok(), r.message().to_string());
   });
+  // A trial stop is sent again (every stop_retry_s, up to 10 times) until
+  // experiment-logger answers: a logger that has just been restarted may not hear the
+  // first one.
+  msg::SessionCommand stop_command;
+  int stop_tries = 0;
+  std::int64_t stop_next_ns = 0;
+  std::uint32_t stop_trial = 0;  // the trial the stop is for (0: not known, e.g. autostart)
   msg::Pedal idle_pedal;
   idle_pedal.source("sim-operator");
   std::uint64_t command_id = static_cast<std::uint64_t>(wall_clock_ns());
@@ -336,16 +351,43 @@ void run(ServiceContext& ctx, Params& p) {
     }
     if (const int done = completed_task.exchange(0); done > 0) {
       c_trials.fetch_add(1);
-      msg::SessionCommand c;
-      c.stamp_ns(wall_clock_ns());
-      c.command_id(++command_id);
-      c.kind(msg::COMMAND_TRIAL_STOP);
-      c.target("experiment-logger");
-      c.task(static_cast<std::uint32_t>(done));
-      c.text("completed");
-      command_writer.write(c);
-      ctx.log().info("task {} completed in {:.2f} s of simulated time ({} marks): trial stop sent", done,
+      stop_command.command_id(++command_id);
+      stop_command.kind(msg::COMMAND_TRIAL_STOP);
+      stop_command.target("experiment-logger");
+      stop_command.task(static_cast<std::uint32_t>(done));
+      stop_command.text("completed");
+      {
+        std::lock_guard lock(reply_mutex);
+        stop_command_id = command_id;
+        stop_reply.reset();
+      }
+      stop_tries = 0;
+      stop_next_ns = now;
+      stop_trial = session_trial.load();
+      ctx.log().info("task {} completed in {:.2f} s of simulated time ({} marks): sending the trial stop", done,
                      completed_duration_s.load(), completed_marks.load());
+    }
+    if (stop_next_ns != 0) {
+      std::optional<std::pair<bool, std::string>> reply;
+      {
+        std::lock_guard lock(reply_mutex);
+        reply = stop_reply;
+      }
+      const bool moved_on = stop_tries > 0 && stop_trial != 0 && session_trial.load() != stop_trial;
+      if (reply || moved_on) {  // answered, or the trial is over (or another began): never stop that one
+        stop_next_ns = 0;
+        if (reply) ctx.log().info("experiment-logger: {}", reply->second);
+      } else if (now >= stop_next_ns) {
+        if (stop_tries++ == 10) {
+          stop_next_ns = 0;
+          ctx.log().error("experiment-logger did not answer the trial stop (sent 10 times): stop the trial by hand");
+        } else {
+          if (stop_tries > 1) ctx.log().warn("no answer to the trial stop yet: sending it again ({})", stop_tries);
+          stop_command.stamp_ns(wall_clock_ns());
+          command_writer.write(stop_command);
+          stop_next_ns = now + static_cast<std::int64_t>(p.stop_retry_s * 1e9);
+        }
+      }
     }
     std::string st;
     {
