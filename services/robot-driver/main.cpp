@@ -208,7 +208,8 @@ void run(avf::ServiceContext& ctx, Params& p) {
   std::atomic<std::uint64_t> reset_request{0};
   std::atomic<std::uint64_t> reset_done_id{0};
   std::atomic<int> reset_outcome{0};  // index into reset_texts
-  const std::string reset_texts[] = {"robot at its start pose", "refused: the driver is not idle (release the pedal)",
+  const std::string reset_texts[] = {"robot at its start pose",
+                                     "refused: the driver is not idle (the pedal is pressed, or it is in SAFE or FAULT)",
                                      "refused: the backend is not the simulation", "refused: the restart failed"};
   std::uint32_t pose_resets = 0;
   dds::Writer<msg::CommandReply> reply_writer(ctx.participant());
