@@ -217,9 +217,10 @@ void run(avf::ServiceContext& ctx, Params& p) {
     if (c.kind() == msg::COMMAND_SIM_RESET_ROBOT && (c.target().size() == 0 || c.target() == "robot-driver"))
       reset_request.store(c.command_id() == 0 ? 1 : c.command_id());
   });
-  std::atomic<bool> loop_done{false};
-  std::thread reply_thread([&] {
-    while (!loop_done.load() && ctx.wait_for_stop(std::chrono::milliseconds(5))) {
+  // Declared after the writer: stopped and joined before it goes (also when the loop
+  // ends through stop_after_ticks, without a stop request).
+  std::jthread reply_thread([&](std::stop_token stop) {
+    while (!stop.stop_requested() && ctx.wait_for_stop(std::chrono::milliseconds(5))) {
       const std::uint64_t id = reset_done_id.exchange(0);
       if (id == 0) continue;
       const int o = reset_outcome.load();
@@ -233,14 +234,6 @@ void run(avf::ServiceContext& ctx, Params& p) {
       ctx.log().info("sim reset: {}", reset_texts[o]);
     }
   });
-  struct JoinOnExit {
-    std::thread& t;
-    std::atomic<bool>& done;
-    ~JoinOnExit() {
-      done.store(true);
-      if (t.joinable()) t.join();
-    }
-  } join_reply{reply_thread, loop_done};
 
   msg::RobotState state;
   const auto period_ns = static_cast<std::int64_t>(std::llround(p.driver.period_s * 1e9));
@@ -369,7 +362,7 @@ void run(avf::ServiceContext& ctx, Params& p) {
       if (p.backend != "sim") {
         outcome = 2;
       } else if (driver.mode() != robot::DriverMode::kIdle) {
-        outcome = 1;
+        outcome = 1;  // checked before the plant moves: restart() would refuse after it
       } else {
         plant.reposition();
         outcome = driver.restart().empty() ? 0 : 3;

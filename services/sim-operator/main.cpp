@@ -287,16 +287,27 @@ void run(ServiceContext& ctx, Params& p) {
       });
   // Answers of robot-driver to COMMAND_SIM_RESET_ROBOT.
   // ... and of experiment-logger to COMMAND_TRIAL_STOP.
+  // A command whose CommandReply is awaited, matched by its command_id.
+  struct Awaited {
+    std::uint64_t id = 0;
+    std::optional<std::pair<bool, std::string>> reply;  // ok, message
+  };
   std::mutex reply_mutex;
-  std::uint64_t reset_command_id = 0, stop_command_id = 0;
-  std::optional<std::pair<bool, std::string>> reset_reply, stop_reply;
+  Awaited reset_wait, stop_wait;
   dds::Reader<msg::CommandReply> reply_reader(ctx.participant(), [&](const msg::CommandReply& r, const auto&) {
     std::lock_guard lock(reply_mutex);
-    if (reset_command_id != 0 && r.command_id() == reset_command_id)
-      reset_reply = std::make_pair(r.ok(), r.message().to_string());
-    if (stop_command_id != 0 && r.command_id() == stop_command_id)
-      stop_reply = std::make_pair(r.ok(), r.message().to_string());
+    for (Awaited* a : {&reset_wait, &stop_wait})
+      if (a->id != 0 && r.command_id() == a->id) a->reply = std::make_pair(r.ok(), r.message().to_string());
   });
+  auto await_reply = [&](Awaited& a, std::uint64_t id) {
+    std::lock_guard lock(reply_mutex);
+    a.id = id;
+    a.reply.reset();
+  };
+  auto reply_of = [&](const Awaited& a) {
+    std::lock_guard lock(reply_mutex);
+    return a.reply;
+  };
   // A trial stop is sent again (every stop_retry_s, up to 10 times) until
   // experiment-logger answers: a logger that has just been restarted may not hear the
   // first one.
@@ -326,20 +337,12 @@ void run(ServiceContext& ctx, Params& p) {
       c.command_id(++command_id);
       c.kind(msg::COMMAND_SIM_RESET_ROBOT);
       c.target("robot-driver");
-      {
-        std::lock_guard lock(reply_mutex);
-        reset_command_id = command_id;
-        reset_reply.reset();
-      }
+      await_reply(reset_wait, command_id);
       command_writer.write(c);
       reset_deadline_ns = now + static_cast<std::int64_t>(p.reset_timeout_s * 1e9);
     }
     if (reset_deadline_ns != 0) {
-      std::optional<std::pair<bool, std::string>> reply;
-      {
-        std::lock_guard lock(reply_mutex);
-        reply = reset_reply;
-      }
+      const auto reply = reply_of(reset_wait);
       if (reply || now >= reset_deadline_ns) {
         reset_deadline_ns = 0;
         if (!reply || !reply->first) {
@@ -356,11 +359,7 @@ void run(ServiceContext& ctx, Params& p) {
       stop_command.target("experiment-logger");
       stop_command.task(static_cast<std::uint32_t>(done));
       stop_command.text("completed");
-      {
-        std::lock_guard lock(reply_mutex);
-        stop_command_id = command_id;
-        stop_reply.reset();
-      }
+      await_reply(stop_wait, command_id);
       stop_tries = 0;
       stop_next_ns = now;
       stop_trial = session_trial.load();
@@ -368,11 +367,7 @@ void run(ServiceContext& ctx, Params& p) {
                      completed_duration_s.load(), completed_marks.load());
     }
     if (stop_next_ns != 0) {
-      std::optional<std::pair<bool, std::string>> reply;
-      {
-        std::lock_guard lock(reply_mutex);
-        reply = stop_reply;
-      }
+      const auto reply = reply_of(stop_wait);
       const bool moved_on = stop_tries > 0 && stop_trial != 0 && session_trial.load() != stop_trial;
       if (reply || moved_on) {  // answered, or the trial is over (or another began): never stop that one
         stop_next_ns = 0;

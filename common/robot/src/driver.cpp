@@ -107,44 +107,49 @@ std::string Driver::start() {
     }
     if (!controller_.reset(k_, trocar)) return "the controller could not take the start pose as reference";
   }
-  estimator_.reset(k_);
-  safety_.reset();
-  mode_ = DriverMode::kIdle;
-  safe_ = false;
-  have_valid_ = false;
-  f_last_valid_.setZero();
-  tau_ = k_.g;
-  state_ok_ = true;
+  reset_stages();
   return "";
 }
 
-std::string Driver::restart() {
-  if (mode_ != DriverMode::kIdle) return std::string("the driver is ") + to_string(mode_) + ", not idle";
-  BackendState bs;
-  Kinematics k;
-  if (!backend_->read(bs)) return std::string("backend '") + backend_->name() + "' gave no joint state";
-  if (!bs.q.allFinite() || !bs.qd.allFinite() || !model_.compute(bs.q, bs.qd, k))
-    return "the model could not be evaluated at the new pose";
-  const Eigen::Vector3d trocar = controller_.trocar_point();
-  const Eigen::Vector3d d = trocar - k.p_tcp;
-  const double miss = (d - d.dot(k.tool_axis) * k.tool_axis).norm();
-  if (miss > p_.trocar_max_start_error) return "the tool does not pass through the trocar at the new pose";
-  if (!controller_.reset(k, trocar)) return "the controller could not take the new pose as reference";
-  bs_ = bs;
-  k_ = k;
+void Driver::reset_stages() {
   estimator_.reset(k_);
   safety_.reset();
   out_ = ControllerOutput{};
   estimate_ = ForceEstimate{};
   snap_.applied_f_ve.setZero();
   snap_.enabled = false;
-  have_valid_ = false;
+  mode_ = DriverMode::kIdle;
   safe_ = false;
+  have_valid_ = false;
   f_last_valid_.setZero();
   consecutive_missed_ = 0;
   tau_ = k_.g;
   state_ok_ = true;
-  return "";
+}
+
+std::string_view Driver::restart() {
+  switch (mode_) {
+    case DriverMode::kIdle: break;
+    case DriverMode::kActive: return "the driver is active, not idle";
+    case DriverMode::kSafe: return "the driver is safe, not idle";
+    case DriverMode::kFault: return "the driver is fault, not idle";
+  }
+  const BackendState before_bs = bs_;
+  const Kinematics before_k = k_;
+  auto refuse = [&](std::string_view why) {
+    bs_ = before_bs;
+    k_ = before_k;
+    return why;
+  };
+  if (!backend_->read(bs_)) return refuse("the backend gave no joint state");
+  if (!bs_.q.allFinite() || !bs_.qd.allFinite() || !model_.compute(bs_.q, bs_.qd, k_))
+    return refuse("the model could not be evaluated at the new pose");
+  const Eigen::Vector3d trocar = controller_.trocar_point();
+  if (trocar_miss(trocar) > p_.trocar_max_start_error)
+    return refuse("the tool does not pass through the trocar at the new pose");
+  if (!controller_.reset(k_, trocar)) return refuse("the controller could not take the new pose as reference");
+  reset_stages();
+  return {};
 }
 
 bool Driver::sense(std::uint64_t seq) {

@@ -34,6 +34,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "avf/config.hpp"
@@ -122,9 +123,9 @@ class Driver {
   // After the backend moved the robot while the driver ran (the simulation put it back
   // at its start pose): the references, the force estimate and the limits start again
   // from the pose it reads now; counters are kept, the trocar point stays (the tool must
-  // still pass through it). Only while IDLE. Returns "" or why not (nothing changed then
-  // except that the state was read).
-  std::string restart();
+  // still pass through it). Only while IDLE. Returns "" or why not (then nothing
+  // changed). Formats nothing: callable from the control thread.
+  std::string_view restart();
 
   bool sense(std::uint64_t seq);   // false: the backend gave no state (previous one kept)
   const DriverSnapshot& snapshot() const { return snap_; }
@@ -167,6 +168,9 @@ class Driver {
   std::int64_t consecutive_read_failures_ = 0;
   std::int64_t fault_quiet_ticks_ = 0;
   std::uint64_t seq_ = 0;
+
+  // The estimate, the limits and the mode from the current pose (start and restart).
+  void reset_stages();
 };
 
 }  // namespace avf::robot
