@@ -14,17 +14,20 @@ dpid=""
 trap '[ -n "$dpid" ] && kill -9 $dpid 2>/dev/null; rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; [ -f "$tmp/driver.log" ] && tail -20 "$tmp/driver.log"; exit 1; }
 
-config() {  # config CLOCK TICKS FILE
+config() {  # config CLOCK TICKS FILE [LOCKSTEP_TIMEOUT_S]
   cat > "$3" <<JSON
 {"dds": {"profiles_file": "$qos"},
  "robot_driver": {"clock": "$1", "stop_after_ticks": $2, "enable_source": "always", "command_wait_fraction": 0.9,
-                  "lockstep_timeout_s": 0.02, "missed_ticks_to_safe": 20, "wait_for_peers_s": 20,
+                  "lockstep_timeout_s": ${4:-0.02}, "missed_ticks_to_safe": 20, "wait_for_peers_s": 20,
                   "model": {"urdf": "$src/configs/robot/miro_like.urdf"},
                   "safety": {"f_max": 20, "f_rate_max": 500, "release_time_s": 0.05}}}
 JSON
 }
 ticks=1000
-config lockstep $ticks "$tmp/lockstep.json"
+# The replay waits 0.1 s for an answer, so that on a loaded machine lockstep misses no
+# tick of its own (seen once with 0.02 s: one extra missed command, 6e-9 m apart); its
+# silent ticks then cost 0.1 s each.
+config lockstep $ticks "$tmp/lockstep.json" 0.1
 config realtime $ticks "$tmp/realtime.json"
 config lockstep 1400 "$tmp/watchdog.json"
 
