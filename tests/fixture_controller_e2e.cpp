@@ -76,7 +76,12 @@ int main() {
     st.tip_velocity({0, 0, 0});
     st.enabled(enabled);
     state_writer.write(st);
-    std::this_thread::sleep_for(1ms);
+    // Paced: the next state goes out once this one is answered (or after 50 ms), so the
+    // answered fraction below measures lost samples, not how far a loaded machine lets
+    // the controller fall behind a free-running 1 kHz publisher (a speed figure, not
+    // what this wiring test checks).
+    std::unique_lock lock(m);
+    cv.wait_for(lock, 50ms, [&] { return commands.count(seq - 1) > 0; });
   };
   // Until the controller has the path, it answers with zero force and path_version 0.
   for (int i = 0; i < 3000; ++i) {
