@@ -6,7 +6,8 @@
 #    missing sample; every metric finite;
 #  - the fixture reduces the tracking error in Task 1 against free motion with the same
 #    seed (Task 2's binormal target error and Task 3's tracking error are printed, not
-#    asserted: the simulated surgeon does not do better with the fixture there yet);
+#    asserted: in the whole lab the effect there is small or absent so far, while the
+#    in-process loop shows and asserts it over four seeds, avf_sim_closed_loop_tests);
 #  - Task 3 uses the clutch: the activation crosses the threshold, the fixture widens
 #    (disengages) and engages again, and the rendered force never steps by more than the
 #    rate limit allows in one tick.

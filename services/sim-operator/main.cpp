@@ -175,6 +175,7 @@ void run(ServiceContext& ctx, Params& p) {
     in.tip_velocity = Eigen::Vector3d(s.tip_velocity()[0], s.tip_velocity()[1], s.tip_velocity()[2]);
     in.in_contact = s.in_contact();
     in.contact_force = s.contact_force();
+    in.fixture_force = Eigen::Vector3d(s.applied_f_ve()[0], s.applied_f_ve()[1], s.applied_f_ve()[2]);
     TrialRequest r;
     auto start_task = [&] {
       sp.seed = current.seed;

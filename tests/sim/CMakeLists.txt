@@ -7,10 +7,16 @@ add_executable(avf_sim_closed_loop_tests test_surgeon_closed_loop.cpp)
 target_link_libraries(avf_sim_closed_loop_tests PRIVATE avf_sim avf_robot GTest::gtest_main avf_warnings)
 target_compile_definitions(avf_sim_closed_loop_tests PRIVATE AVF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   AVF_ROBOT_URDF="${PROJECT_SOURCE_DIR}/configs/robot/miro_like.urdf")
-gtest_discover_tests(avf_sim_closed_loop_tests PROPERTIES LABELS unit TIMEOUT 300)
+gtest_discover_tests(avf_sim_closed_loop_tests PROPERTIES LABELS unit TIMEOUT 900)
 
 # The model on its own: tremor spectrum, seeding, drift, impedance law.
 add_executable(avf_sim_tests test_surgeon.cpp)
 target_link_libraries(avf_sim_tests PRIVATE avf_sim GTest::gtest_main avf_warnings)
 target_compile_definitions(avf_sim_tests PRIVATE AVF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(avf_sim_tests PROPERTIES LABELS unit)
+
+# Several seeds, free vs fixture, printed (a harness, not a test).
+add_executable(avf_sim_study sim_study.cpp)
+target_link_libraries(avf_sim_study PRIVATE avf_sim avf_robot avf_warnings)
+target_compile_definitions(avf_sim_study PRIVATE AVF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AVF_ROBOT_URDF="${PROJECT_SOURCE_DIR}/configs/robot/miro_like.urdf")

@@ -65,7 +65,8 @@ inline robot::ModelParams miro() {
 
 // Runs one trial of `task` until the surgeon is done or max_s of simulated time.
 inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParams& sp, bool with_fixture,
-                            double max_s = 120.0, bool record_tip = false) {
+                            double max_s = 120.0, bool record_tip = false,
+                            const fixture::FixtureParams& fixture_params = {}) {
   robot::SimPlant plant;
   robot::SimBackend backend(plant);
   robot::DriverParams dp;
@@ -80,7 +81,7 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
   if (!why.empty()) throw std::runtime_error(why);
 
   fixture::VirtualFixture vf;
-  vf.configure(fixture::FixtureParams{});
+  vf.configure(fixture_params);
   vf.set_path(&task.path);
   SimulatedSurgeon surgeon;
   surgeon.configure(sp);
@@ -101,7 +102,7 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
   const auto max_ticks = static_cast<std::uint64_t>(max_s / dp.period_s);
   // AVF_SIM_TRACE=FILE: every 10th tick as CSV, for looking at a run.
   std::FILE* trace = std::getenv("AVF_SIM_TRACE") ? std::fopen(std::getenv("AVF_SIM_TRACE"), "w") : nullptr;
-  if (trace) std::fprintf(trace, "t,phase,tip_x,tip_y,tip_z,ref_x,ref_y,ref_z,xd_x,xd_y,xd_z,f_x,f_y,f_z,fve_x,fve_y,fve_z,contact,fc,c\n");
+  if (trace) std::fprintf(trace, "t,phase,tip_x,tip_y,tip_z,ref_x,ref_y,ref_z,xd_x,xd_y,xd_z,f_x,f_y,f_z,fve_x,fve_y,fve_z,contact,fc,c,vf_state,delta_b,dev_n,dev_b,s_vm,s_near,d_near,drift_u,drift_v,fve_t,fve_n,fve_b,fh_t,fh_n,fh_b\n");
   for (std::uint64_t k = 0; k < max_ticks; ++k) {
     driver.sense(k);
     const robot::DriverSnapshot& snap = driver.snapshot();
@@ -110,6 +111,7 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
     in.tip_velocity = snap.tip_velocity;
     in.in_contact = snap.in_contact;
     in.contact_force = snap.contact_force;
+    in.fixture_force = snap.applied_f_ve;
     if (!started) {
       surgeon.start(task, in);
       started = true;
@@ -172,11 +174,17 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
     was_transit = out.in_transit;
 
     if (trace && k % 10 == 0) {
-      std::fprintf(trace, "%.3f,%s,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%d,%.3f,%.3f\n",
+      const Eigen::Vector3d p_plane = snap.tip - (snap.tip - task.plane.origin).dot(n) * n;
+      const double s_near = task.path.project_global(p_plane);
+      std::fprintf(trace, "%.3f,%s,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%d,%.3f,%.3f,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n",
                    out.t, to_string(out.phase), snap.tip.x(), snap.tip.y(), snap.tip.z(), out.reference.x(),
                    out.reference.y(), out.reference.z(), out.intended.x(), out.intended.y(), out.intended.z(),
                    out.force.x(), out.force.y(), out.force.z(), cmd.f_ve.x(), cmd.f_ve.y(), cmd.f_ve.z(),
-                   snap.in_contact ? 1 : 0, snap.contact_force, out.co_contraction);
+                   snap.in_contact ? 1 : 0, snap.contact_force, out.co_contraction,
+                   with_fixture ? static_cast<int>(fout.state) : -1, fout.delta_b, fout.deviation.y(),
+                   fout.deviation.z(), fout.s, s_near, (task.path.position(s_near) - p_plane).norm(), out.drift.x(), out.drift.y(),
+                   fout.f_ve_tnb.x(), fout.f_ve_tnb.y(), fout.f_ve_tnb.z(), fout.f_h_tnb.x(), fout.f_h_tnb.y(),
+                   fout.f_h_tnb.z());
     }
     driver.act(cmd, out.pedal || !out.done);
     if (out.done) {

@@ -180,6 +180,101 @@ TEST(Surgeon, RestAtForgetsEverythingBeforeIt) {
   EXPECT_GT(moved, 0.5);  // N: the hand did push (not a vacuous comparison)
 }
 
+// Runs `ticks` updates of a Task 1 trial with the tool following the hand's reference
+// exactly and `force` felt from the fixture; returns the last output.
+SurgeonOutput follow(SimulatedSurgeon& s, const path::TaskDefinition& t, int ticks, const Eigen::Vector3d& force,
+                     std::int64_t* stamp) {
+  SurgeonInput in;
+  SurgeonOutput out;
+  in.stamp_ns = *stamp;
+  in.tip_position = t.path.position(0.0) + 0.01 * t.plane.normal;
+  s.start(t, in);
+  for (int k = 0; k < ticks; ++k) {
+    *stamp += 1'000'000;
+    in.stamp_ns = *stamp;
+    in.fixture_force = force;
+    s.update(in, out);
+    in.tip_position = out.reference;
+  }
+  return out;
+}
+
+TEST(Surgeon, TheDriftBelongsToThePlaceOnThePaper) {
+  // Two runs of the same subject that reach the same arc length at different times see
+  // the same drift there; another seed sees another.
+  const auto t = task(1);
+  SimulatedSurgeon a, b, c;
+  a.configure(subject(5));
+  b.configure(subject(5));
+  c.configure(subject(6));
+  std::int64_t sa = 0, sb = 0, sc = 0;
+  follow(a, t, 10, Eigen::Vector3d::Zero(), &sa);
+  follow(b, t, 2000, Eigen::Vector3d::Zero(), &sb);  // later in the trial, other noise draws
+  follow(c, t, 10, Eigen::Vector3d::Zero(), &sc);
+  double max_diff = 0, max_other = 0;
+  for (double sp = 0; sp <= t.path.length(); sp += 0.005) {
+    max_diff = std::max(max_diff, (a.drift_at(sp) - b.drift_at(sp)).norm());
+    max_other = std::max(max_other, (a.drift_at(sp) - c.drift_at(sp)).norm());
+  }
+  std::printf("drift along the path: same subject differs by %.3g m at most, another subject by %.3f mm\n",
+              max_diff, 1e3 * max_other);
+  EXPECT_EQ(max_diff, 0.0);
+  EXPECT_GT(max_other, 0.5e-3);
+  // An Ornstein-Uhlenbeck process in arc length: per axis, steps h apart differ with an
+  // rms of sigma * sqrt(2 (1 - exp(-h / L))) (0.39 mm for 1 mm, 1.2 mm, 18 mm).
+  const double h = 0.001, L = 0.018, sigma = 1.2e-3;
+  double ss = 0;
+  int n = 0;
+  for (double sp = 0; sp + h <= t.path.length(); sp += h, ++n) ss += (a.drift_at(sp + h) - a.drift_at(sp)).squaredNorm();
+  const double rms = std::sqrt(ss / (2.0 * n));
+  const double expected = sigma * std::sqrt(2 * (1 - std::exp(-h / L)));
+  std::printf("drift step over 1 mm of path: rms %.3f mm per axis, expected %.3f mm\n", 1e3 * rms, 1e3 * expected);
+  EXPECT_NEAR(rms, expected, 0.3 * expected);
+}
+
+TEST(Surgeon, FeltGuidanceTeachesWhereTheLineIsAndIsForgottenWithoutIt) {
+  const auto t = task(1);
+  SimulatedSurgeon free_hand, guided;
+  free_hand.configure(subject(4));
+  guided.configure(subject(4));
+  std::int64_t s1 = 0, s2 = 0;
+  // Near the curve's start the line runs along e_t; a 1 N push across it (in the plane).
+  path::Frame f;
+  t.path.evaluate(0.0, f);
+  const Eigen::Vector3d across = t.plane.normal.cross(f.e_t).normalized();
+  const Eigen::Vector2d a(across.dot(t.plane.u), across.dot(t.plane.v));
+  const auto o_free = follow(free_hand, t, 1500, Eigen::Vector3d::Zero(), &s1);
+  const auto o_guided = follow(guided, t, 1500, across, &s2);
+  // Without a fixture the misjudgement is the drift (and no aiming error off a target).
+  EXPECT_NEAR((o_free.misjudgement - o_free.drift).norm(), 0.0, 1e-15);
+  const double before = std::abs(a.dot(o_free.misjudgement));
+  const double after = std::abs(a.dot(o_guided.misjudgement));
+  const double along_free = (o_free.misjudgement - a.dot(o_free.misjudgement) * a).norm();
+  const double along_guided = (o_guided.misjudgement - a.dot(o_guided.misjudgement) * a).norm();
+  std::printf("misjudgement across the line: %.3f mm free, %.3f mm after 1.5 s of felt guidance; along it %.3f / %.3f mm\n",
+              1e3 * before, 1e3 * after, 1e3 * along_free, 1e3 * along_guided);
+  ASSERT_GT(before, 0.05e-3);  // this subject does misjudge the start
+  EXPECT_LT(after, 0.1 * before);
+  EXPECT_NEAR(along_guided, along_free, 0.05e-3);  // the push says nothing about the line's direction
+  // Once the push stops, the lesson fades over guidance_memory_s (3 s): 6 s later about
+  // e^-2 of it is left (a little more: the felt force's low-pass keeps it "felt" briefly).
+  const double learnt = (o_guided.misjudgement - o_guided.drift).norm();
+  SurgeonInput in;
+  SurgeonOutput out = o_guided;
+  in.tip_position = out.reference;
+  for (int k = 0; k < 6000; ++k) {
+    s2 += 1'000'000;
+    in.stamp_ns = s2;
+    in.fixture_force.setZero();
+    guided.update(in, out);
+    in.tip_position = out.reference;
+  }
+  const double left = (out.misjudgement - out.drift).norm();
+  std::printf("learnt %.3f mm, 6 s later %.3f mm left (e^-2 = %.3f)\n", 1e3 * learnt, 1e3 * left, std::exp(-2.0));
+  EXPECT_LT(left, std::exp(-1.7) * learnt);
+  EXPECT_GT(left, std::exp(-2.0) * learnt * 0.99);
+}
+
 TEST(Surgeon, HandForceFollowsTheImpedanceLaw) {
   SurgeonParams p = subject(1);
   p.hand.stiffness = 300;

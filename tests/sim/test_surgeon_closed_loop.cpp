@@ -17,6 +17,7 @@ SurgeonParams subject(std::uint64_t seed, double skill = 0.5) {
   SurgeonParams p;
   p.seed = seed;
   p.skill = skill;
+  p.pedal_on_path = true;  // as sim-operator runs it (configs/sim-operator.json)
   return p;
 }
 
@@ -102,6 +103,40 @@ TEST(SurgeonClosedLoop, Task3CoContractsBeforeEachTransitAndRelaxesNearThePath) 
       }
     }
     EXPECT_GT(contact_fraction(r), 0.9);
+  }
+}
+
+double mean_abs_binormal(const testing::LoopResult& r) {
+  double s = 0;
+  for (const auto& m : r.marks) s += std::abs(m.binormal_error);
+  return r.marks.empty() ? 0.0 : s / static_cast<double>(r.marks.size());
+}
+
+// The paper's objective results as paired comparisons over four seeded subjects: the
+// tracking error in Tasks 1 and 3 and the binormal target error in Task 2 are lower with
+// the fixture on average and for at least three of the four (the same subject, the same
+// misjudgement of each place on the paper in both conditions: what differs is the fixture).
+TEST(SurgeonClosedLoop, TheFixtureLowersEveryTasksErrorOverFourSubjects) {
+  for (int k : {1, 2, 3}) {
+    const auto def = task(k);
+    double sum_free = 0, sum_vf = 0;
+    int lower = 0;
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      const auto f = run_trial(def, subject(seed), false);
+      const auto v = run_trial(def, subject(seed), true);
+      ASSERT_TRUE(f.done && v.done) << "task " << k << " seed " << seed;
+      const double ef = k == 2 ? mean_abs_binormal(f) : f.mean();
+      const double ev = k == 2 ? mean_abs_binormal(v) : v.mean();
+      std::printf("task %d seed %llu: free %.3f mm, vf %.3f mm (%+.0f %%)\n", k,
+                  static_cast<unsigned long long>(seed), 1e3 * ef, 1e3 * ev, 100 * (ev - ef) / ef);
+      sum_free += ef;
+      sum_vf += ev;
+      lower += ev < ef;
+    }
+    std::printf("task %d: mean free %.3f mm, vf %.3f mm (%+.1f %%), vf lower for %d of 4\n", k, 1e3 * sum_free / 4,
+                1e3 * sum_vf / 4, 100 * (sum_vf - sum_free) / sum_free, lower);
+    EXPECT_LT(sum_vf, sum_free) << "task " << k;
+    EXPECT_GE(lower, 3) << "task " << k;
   }
 }
 

@@ -16,6 +16,7 @@ double min_jerk(double tau) {
 
 constexpr double kTraceCorrectionLeak = 1.0;  // tracing: leak of the visual correction [s]
 constexpr double kTouchClearance = 1e-3;  // touch-down: height held while positioning [m]
+constexpr double kDriftStep = 5e-4;      // arc-length step of the drift table [m]
 
 // First-order approach of `value` toward `target` with time constant tau over dt.
 double approach(double value, double target, double dt, double tau) {
@@ -69,12 +70,12 @@ void SurgeonParams::declare(config::Section& s) {
     t.number("amplitude_rms", tremor.amplitude_rms, {.min = 0.0, .max = 0.005}, "m",
              "rms per axis of the tremor offset at skill 0.5 (scaled by 1.5 - skill)");
   });
-  s.section("drift", "slow drift of the intended point in the drawing plane (Ornstein-Uhlenbeck)",
+  s.section("drift", "slow drift of the intended point in the drawing plane (Ornstein-Uhlenbeck along the path)",
             [this](config::Section& d) {
               d.number("sigma", drift.sigma, {.min = 0.0, .max = 0.02}, "m",
                        "stationary std per in-plane axis at skill 0.5 (scaled by 1.5 - skill)");
-              d.number("time_constant_s", drift.time_constant_s, {.min = 0.05, .max = 60.0}, "s",
-                       "mean-reversion time (how fast the person corrects what they see)");
+              d.number("length_scale", drift.length_scale, {.min = 0.001, .max = 1.0}, "m",
+                       "correlation length along the path (the same place is misjudged alike in both conditions)");
               d.number("max_offset", drift.max_offset, {.min = 0.0, .max = 0.05}, "m", "|drift| is clamped to this");
             });
   s.section("motion", "how the tasks are performed", [this](config::Section& m) {
@@ -113,6 +114,14 @@ void SurgeonParams::declare(config::Section& s) {
     m.number("phase_timeout_s", motion.phase_timeout_s, {.min = 0.1, .max = 120.0}, "s",
              "a touch-down or mark not achieved in this time is given up");
     m.boolean("reverse", motion.reverse, "Task 1: trace from the end of the curve to its start");
+    m.number("guidance_filter_s", motion.guidance_filter_s, {.min = 0.0, .max = 5.0}, "s",
+             "low-pass of the felt fixture force");
+    m.number("guidance_felt", motion.guidance_felt, {.min = 0.0, .max = 10.0}, "N",
+             "felt across the line above this, the visual correction stops pushing against it and the misjudgement fades");
+    m.number("guidance_recentre_s", motion.guidance_recentre_s, {.min = 0.01, .max = 60.0}, "s",
+             "while the corridor pushes, the misjudgement across the line fades with this time constant");
+    m.number("guidance_memory_s", motion.guidance_memory_s, {.min = 0.01, .max = 600.0}, "s",
+             "what was learnt from the corridor fades with this time constant once it no longer pushes");
   });
   s.section("muscle", "forearm muscle drive (8 channels, fraction of MVC) for the synthetic EMG",
             [this](config::Section& u) {
@@ -191,15 +200,46 @@ Eigen::Vector3d SimulatedSurgeon::step_tremor(double dt) {
   return tremor_x_;
 }
 
-Eigen::Vector2d SimulatedSurgeon::step_drift(double dt) {
-  // Exact Ornstein-Uhlenbeck step; clamped so a long run never wanders off.
-  const double a = std::exp(-dt / p_.drift.time_constant_s);
+Eigen::Vector2d SimulatedSurgeon::step_drift(double ds) {
+  // Exact Ornstein-Uhlenbeck step in arc length; clamped so it never wanders off.
+  const double a = std::exp(-std::abs(ds) / p_.drift.length_scale);
   const double sigma = p_.drift.sigma * noise_scale_;
   const double b = sigma * std::sqrt(1 - a * a);
   for (int i = 0; i < 2; ++i) drift_[i] = a * drift_[i] + b * normal_(rng_);
   const double n = drift_.norm();
   if (n > p_.drift.max_offset && n > 0) drift_ *= p_.drift.max_offset / n;
   return drift_;
+}
+
+void SimulatedSurgeon::draw_drift() {
+  // Over the path and a margin either side, from its own stream per (seed, task), with the
+  // main stream's state kept: tremor and muscle noise go on as before.
+  const std::mt19937_64 saved_rng = rng_;
+  const auto saved_normal = normal_;
+  rng_.seed(p_.seed ^ (0xD21F7ULL + 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(task_->task)));
+  normal_.reset();
+  const double margin = 0.05;
+  drift_s0_ = -margin;
+  const auto n = static_cast<std::size_t>((task_->path.length() + 2 * margin) / kDriftStep) + 2;
+  drift_table_.assign(n, Eigen::Vector2d::Zero());
+  const double sigma = p_.drift.sigma * noise_scale_;
+  drift_ = Eigen::Vector2d(sigma * normal_(rng_), sigma * normal_(rng_));  // stationary start
+  for (std::size_t i = 0; i < n; ++i) drift_table_[i] = i == 0 ? drift_ : step_drift(kDriftStep);
+  rng_ = saved_rng;
+  normal_ = saved_normal;
+}
+
+Eigen::Vector2d SimulatedSurgeon::drift_at(double s) const {
+  if (drift_table_.empty()) return Eigen::Vector2d::Zero();
+  const double x = std::clamp((s - drift_s0_) / kDriftStep, 0.0, static_cast<double>(drift_table_.size() - 1));
+  const auto i = std::min(static_cast<std::size_t>(x), drift_table_.size() - 2);
+  const double f = x - static_cast<double>(i);
+  return (1 - f) * drift_table_[i] + f * drift_table_[i + 1];
+}
+
+double SimulatedSurgeon::path_s(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d n = task_->plane.normal;
+  return task_->path.project_global(p - (p - task_->plane.origin).dot(n) * n);
 }
 
 Eigen::Vector3d SimulatedSurgeon::above(const Eigen::Vector3d& p, double height) const {
@@ -231,6 +271,8 @@ void SimulatedSurgeon::add_move(int segment, int target, const Eigen::Vector3d& 
   st.duration = std::max(0.3, (to - from).norm() / speed);
   st.transit = transit;
   st.relax_near_end = relax_near_end;
+  st.s_from = path_s(from);
+  st.s_to = target >= 0 ? task_->targets[static_cast<std::size_t>(target)].s : path_s(to);
   plan_.push_back(st);
 }
 
@@ -260,6 +302,7 @@ void SimulatedSurgeon::plan(const SurgeonInput& measured) {
     m.segment = seg;
     m.target = k;
     m.to = c;
+    m.s_from = m.s_to = task.targets[static_cast<std::size_t>(k)].s;
     plan_.push_back(m);
     at = c;
   };
@@ -302,6 +345,7 @@ void SimulatedSurgeon::plan(const SurgeonInput& measured) {
           m.segment = si;
           m.target = seg.target;
           m.to = at;
+          m.s_from = m.s_to = task.targets[static_cast<std::size_t>(seg.target)].s;
           plan_.push_back(m);
         }
         if (task.task == 2) {
@@ -325,6 +369,7 @@ void SimulatedSurgeon::plan(const SurgeonInput& measured) {
         c.to = at;
         c.duration = p_.muscle.clutch_lead_s;
         c.transit = true;
+        c.s_from = c.s_to = path_s(at);
         plan_.push_back(c);
         const Eigen::Vector3d t = task.targets[static_cast<std::size_t>(seg.target)].centre;
         add_move(si, seg.target, at, above(at, lift), Phase::kMove, true, false);
@@ -347,7 +392,9 @@ void SimulatedSurgeon::start(const path::TaskDefinition& task, const SurgeonInpu
   if (task.task != 1 && task.targets.empty()) throw config::ConfigError("surgeon", {{"task", "the task has no targets"}});
   task_ = &task;
   reseed(static_cast<std::uint64_t>(task.task));
+  draw_drift();
   plan(measured);
+  s_here_ = s_felt_ = path_s(measured.tip_position);
   marks_.clear();
   marks_.reserve(task.targets.size() + 1);
   total_targets_ = static_cast<int>(task.targets.size());
@@ -364,6 +411,8 @@ void SimulatedSurgeon::start(const path::TaskDefinition& task, const SurgeonInpu
   offset_.setZero();
   correction_.setZero();
   push_.setZero();
+  guidance_.setZero();
+  calib_.setZero();
   base_prev_ = base_;
   press_ = 0;
   aim_for_ = -1;
@@ -387,6 +436,8 @@ void SimulatedSurgeon::rest_at(const SurgeonInput& measured) {
   accel_.setZero();
   press_ = 0;
   push_.setZero();
+  guidance_.setZero();
+  calib_.setZero();
   effort_ = 0;
   correction_.setZero();
   offset_.setZero();
@@ -508,7 +559,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
           // friction would pin the tip where it touched.
           const Eigen::Vector3d just_above = st.to + kTouchClearance * n;
           muscle = p_.muscle.trace;
-          const Eigen::Vector2d seen = drift_ + aim_;
+          const Eigen::Vector2d seen = drift_ + aim_ + calib_;
           const Eigen::Vector3d e = just_above + seen.x() * task_->plane.u + seen.y() * task_->plane.v - x;
           const bool placed = (e - e.dot(n) * n).norm() < p_.motion.placement_tolerance;
           if (!placed_ && lambda >= 1.0 && placed) {
@@ -530,6 +581,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
           base_ = st.from + (st.to - st.from) * lambda;
           next = lambda >= 1.0;
         }
+        s_here_ = st.s_from + (st.s_to - st.s_from) * (placed_ ? 1.0 : lambda);
         if (st.transit) {
           out.in_transit = true;
           const Eigen::Vector3d d = st.to - base_;
@@ -553,6 +605,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
         s_ref_ += dir * s_dot_ * dt;
         if (dir * (s_ref_ - st.s_to) >= 0) s_ref_ = st.s_to;
         base_ = path.position(s_ref_);
+        s_here_ = s_ref_;
         if (st.phase == Phase::kHoverTrace) {
           base_ += p_.motion.hover_height * n;
         } else {
@@ -567,6 +620,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
       }
       case Phase::kMark: {
         base_ = st.to;
+        s_here_ = st.s_to;
         press_target = p_.motion.mark_force;
         muscle = p_.muscle.trace;
         if (in.in_contact && in.contact_force >= p_.motion.mark_force_threshold) {
@@ -584,6 +638,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
       }
       case Phase::kCoContract:
         base_ = st.to;
+        s_here_ = st.s_to;
         press_target = p_.motion.press_force;
         muscle = p_.muscle.clutch;
         out.in_transit = true;
@@ -615,10 +670,49 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
   // Noise processes run while a trial runs (the tool is held still otherwise).
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   if (active) {
+    // The guiding force felt, in the plane of the paper (the normal part is the paper's
+    // and the tool's business: pressing is planned separately).
+    Eigen::Vector3d felt = in.fixture_force.allFinite() ? in.fixture_force : Eigen::Vector3d::Zero();
+    // Across the line only (the line's direction at the tool's nearest point, warm-started
+    // from the last tick's): along it the fixture's virtual mass carries the tool, which
+    // says nothing about where the line is.
+    const Eigen::Vector3d on_plane = x - (x - task_->plane.origin).dot(task_->plane.normal) * task_->plane.normal;
+    s_felt_ = task_->path.project_local(on_plane, s_felt_, 0.01);
+    path::Frame felt_frame;
+    task_->path.evaluate(s_felt_, felt_frame);
+    const Eigen::Vector3d across = task_->plane.normal.cross(felt_frame.e_t).normalized();
+    felt = felt.dot(across) * across;
+    const double gtau = p_.motion.guidance_filter_s;
+    guidance_ += (felt - guidance_) * (gtau > 0 ? 1.0 - std::exp(-dt / gtau) : 1.0);
+    const double gn = guidance_.norm();
+    const bool guided = gn > p_.motion.guidance_felt;
+    // A visual correction step `dc` loses its part against the felt guidance.
+    auto along_guidance = [&](Eigen::Vector3d dc) {
+      if (guided) {
+        const Eigen::Vector3d g = guidance_ / gn;
+        const double against = dc.dot(g);
+        if (against < 0) dc -= against * g;
+      }
+      return dc;
+    };
     step_tremor(dt);
-    step_drift(dt);
+    drift_ = drift_at(s_here_);
     const double aim_tau = 0.2;
     aim_ += (aim_target_ - aim_) * (1.0 - std::exp(-dt / aim_tau));
+    // Pushed back by the corridor, the person learns where the line is (they practised
+    // with it: the line lies about a corridor half-width beyond the push): the part of
+    // their misjudgement across the line fades while they feel it, and what they learnt
+    // stays with them, fading over guidance_memory_s.
+    {
+      const Eigen::Vector2d a(across.dot(task_->plane.u), across.dot(task_->plane.v));
+      if (guided) {
+        const double k = 1.0 - std::exp(-dt / p_.motion.guidance_recentre_s);
+        calib_ -= k * a.dot(drift_ + aim_ + calib_) * a;
+      } else {
+        calib_ *= std::exp(-dt / p_.motion.guidance_memory_s);
+      }
+    }
+    const Eigen::Vector2d bias = drift_ + aim_ + calib_;  // where the person misplaces the line (u, v)
     // Visual correction while positioning on a target (not once the mark is pressed).
     const Phase ph = step_ < plan_.size() ? plan_[step_].phase : Phase::kDone;
     // Touching down (on a target or the start of the curve) and marking, until pressed.
@@ -628,12 +722,12 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
     if (positioning && dt > 0) {
       // 3-D: seen from above and from the side (the tool may need a firmer push along its
       // axis to lengthen through the trocar).
-      const Eigen::Vector3d aim_point = reference + (drift_ + aim_).x() * u + (drift_ + aim_).y() * w;
+      const Eigen::Vector3d aim_point = reference + bias.x() * u + bias.y() * w;
       Eigen::Vector3d e = aim_point - x;
       const double en = e.norm();
       if (en > p_.motion.visual_dead_band) {
         e *= (en - p_.motion.visual_dead_band) / en;
-        correction_ += e * (dt / p_.motion.visual_time_constant_s);
+        correction_ += along_guidance(e * (dt / p_.motion.visual_time_constant_s));
       }
       const double cn = correction_.norm();
       if (cn > p_.motion.visual_max_correction) correction_ *= p_.motion.visual_max_correction / cn;
@@ -645,16 +739,18 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
       path::Frame f;
       task_->path.evaluate(s_ref_, f);
       const Eigen::Vector3d lateral = task_->plane.normal.cross(f.e_t).normalized();
-      const double e = (reference + drift_.x() * u + drift_.y() * w - x).dot(lateral);
+      const Eigen::Vector2d line = drift_ + calib_;
+      const double e = (reference + line.x() * u + line.y() * w - x).dot(lateral);
       const double beyond = std::abs(e) - p_.motion.visual_dead_band;
-      if (beyond > 0) correction_ += std::copysign(beyond, e) * lateral * (dt / p_.motion.visual_time_constant_s);
+      if (beyond > 0)
+        correction_ += along_guidance(std::copysign(beyond, e) * lateral * (dt / p_.motion.visual_time_constant_s));
       correction_ *= std::exp(-dt / kTraceCorrectionLeak);
       const double cn = correction_.norm();
       if (cn > p_.motion.visual_max_correction) correction_ *= p_.motion.visual_max_correction / cn;
     } else if (ph != Phase::kMark && ph != Phase::kTouchDown) {  // pressing: keep it; otherwise forget it slowly
       correction_ *= std::exp(-dt / 0.5);
     }
-    const Eigen::Vector2d plane_offset = drift_ + aim_;
+    const Eigen::Vector2d plane_offset = bias;
     offset = tremor_x_ + correction_ + plane_offset.x() * task_->plane.u + plane_offset.y() * task_->plane.v;
     offset_ = offset;
   }
@@ -702,6 +798,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
   out.reference = reference;
   out.tremor = tremor_x_;
   out.drift = drift_;
+  out.misjudgement = drift_ + aim_ + calib_;
   out.co_contraction = std::clamp(c_, 0.0, 1.0);
   out.marks_done = static_cast<int>(marks_.size());
   // The pedal goes down once the tool is on the path (the first trace, hover or mark),

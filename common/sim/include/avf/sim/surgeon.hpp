@@ -21,7 +21,12 @@
 //           while tracing, an effort that builds up while the tool lags behind
 // The person also corrects, slowly, the tip error they see beyond a dead band: fully while
 // positioning for a touch-down, across the line (with a leak) while tracing; the drift and
-// the tremor are what they do not see.
+// the tremor are what they do not see. A guiding force they feel (the fixture's, across
+// the line in the plane of the paper) is information: the visual correction does not wind
+// up against it (an integrating visual loop would otherwise push the tip through any
+// corridor to wherever the person misjudges the target), and while it pushes, their
+// misjudgement across the line fades (they know the line lies beyond the push), a lesson
+// kept for guidance_memory_s. Without a fixture nothing of this acts.
 //
 // Time: dt comes from the input stamps (RobotState.stamp_ns, the simulation's clock), so
 // runs repeat exactly; a jump is clamped to max_dt_s. Randomness: one std::mt19937_64
@@ -63,9 +68,14 @@ struct TremorParams {
   double amplitude_rms = 0.3e-3;      // rms per axis of the tremor offset at skill 0.5 [m]
 };
 
+// The drift is where the person believes the line (or the tip) is, wrong by a slowly
+// varying amount: a function of the place on the path the person works at (an
+// Ornstein-Uhlenbeck process along the arc length, drawn per (seed, task) at start()), so
+// the same subject misjudges the same place alike in both conditions, however fast each
+// trial went (at the tracing speed, length_scale 18 mm is a correlation time of 1.5 s).
 struct DriftParams {
   double sigma = 1.2e-3;              // stationary std per in-plane axis at skill 0.5 [m]
-  double time_constant_s = 1.5;       // mean-reversion time (visual correction) [s]
+  double length_scale = 0.018;        // correlation length along the path [m]
   double max_offset = 5e-3;           // |drift| is clamped to this [m]
 };
 
@@ -90,6 +100,12 @@ struct MotionParams {
   double placement_tolerance = 1.0e-3;  // press a target once the tip is this close to the aim point [m]
   double phase_timeout_s = 5.0;       // a touch-down or mark that does not happen in this time is given up [s]
   bool reverse = false;               // Task 1: trace from the curve's end to its start
+  // Felt guidance (the fixture's force on the tool across the line, in the plane of the
+  // paper): the person stops pushing against it and learns from it where the line is.
+  double guidance_filter_s = 0.3;     // low-pass of the felt force [s]
+  double guidance_felt = 0.3;         // above this the visual correction stops pushing against it [N]
+  double guidance_recentre_s = 0.3;   // ... and the misjudgement across the line fades at this rate [s]
+  double guidance_memory_s = 3.0;     // what was learnt from the push fades over this once it stops [s]
 };
 
 struct MuscleParams {
@@ -130,6 +146,9 @@ struct SurgeonInput {
   Eigen::Vector3d tip_velocity = Eigen::Vector3d::Zero();
   bool in_contact = false;
   double contact_force = 0;
+  // The fixture's force on the tool as the robot rendered it (RobotState.applied_f_ve);
+  // the hand feels it. Zero in free motion.
+  Eigen::Vector3d fixture_force = Eigen::Vector3d::Zero();
 };
 
 enum class Phase {
@@ -159,6 +178,7 @@ struct SurgeonOutput {
   Eigen::Vector3d reference = Eigen::Vector3d::Zero(); // x_d without tremor, drift, aim [m]
   Eigen::Vector3d tremor = Eigen::Vector3d::Zero();    // the tremor offset [m]
   Eigen::Vector2d drift = Eigen::Vector2d::Zero();     // the drift offset in plane (u, v) [m]
+  Eigen::Vector2d misjudgement = Eigen::Vector2d::Zero();  // drift + aim less what felt guidance taught (u, v) [m]
   double co_contraction = 0;                           // [0, 1]
   DriveVector drive = DriveVector::Zero();             // per channel, [0, 1] of MVC
   Phase phase = Phase::kIdle;
@@ -201,9 +221,12 @@ class SimulatedSurgeon {
   // "task 2: target 3/6 (mark)" and the like; allocates (not for the control path).
   std::string status() const;
 
-  // The noise processes on their own, for tests: advance them by dt [s].
+  // The noise processes on their own, for tests: advance the tremor by dt [s], the drift
+  // by a distance ds along the path [m].
   Eigen::Vector3d step_tremor(double dt);
-  Eigen::Vector2d step_drift(double dt);
+  Eigen::Vector2d step_drift(double ds);
+  // The drift the person has at arc length s of the running task's path (u, v) [m].
+  Eigen::Vector2d drift_at(double s) const;
 
  private:
   struct Step {
@@ -211,13 +234,15 @@ class SimulatedSurgeon {
     int segment = -1;
     int target = -1;
     Eigen::Vector3d from = Eigen::Vector3d::Zero(), to = Eigen::Vector3d::Zero();  // kMove, kTouchDown
-    double s_from = 0, s_to = 0;  // kTrace, kHoverTrace
+    double s_from = 0, s_to = 0;  // kTrace, kHoverTrace; the other phases: where on the path (from, to) it works
     double duration = 0;          // kMove, kTouchDown: min-jerk duration; kCoContract: hold [s]
     bool transit = false;         // part of a Task 3 transit
     bool relax_near_end = false;  // muscles relax once within relax_distance of `to`
   };
 
   void reseed(std::uint64_t task_salt);
+  void draw_drift();
+  double path_s(const Eigen::Vector3d& p) const;  // arc length of p's nearest path point
   void plan(const SurgeonInput& measured);
   void add_move(int segment, int target, const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                 Phase phase, bool transit, bool relax_near_end);
@@ -247,6 +272,10 @@ class SimulatedSurgeon {
   // Processes.
   Eigen::Vector3d tremor_x_ = Eigen::Vector3d::Zero(), tremor_v_ = Eigen::Vector3d::Zero();
   Eigen::Vector2d drift_ = Eigen::Vector2d::Zero();
+  std::vector<Eigen::Vector2d> drift_table_;  // drift every kDriftStep of arc length from drift_s0_
+  double drift_s0_ = 0;
+  double s_here_ = 0;       // where on the path the person works now (drift)
+  double s_felt_ = 0;       // the tip's nearest path point (warm-started): across the line there is felt guidance
   Eigen::Vector2d aim_ = Eigen::Vector2d::Zero();  // aiming error in use (u, v), blended
   Eigen::Vector2d aim_target_ = Eigen::Vector2d::Zero();  // ... toward this one
   int aim_for_ = -1;        // the target aim_target_ was drawn for
@@ -269,6 +298,8 @@ class SimulatedSurgeon {
   Eigen::Vector3d offset_ = Eigen::Vector3d::Zero();  // tremor + drift + aim of the last update
   Eigen::Vector3d correction_ = Eigen::Vector3d::Zero();  // visual correction, base frame [m]
   Eigen::Vector3d push_ = Eigen::Vector3d::Zero();  // feed-forward force [N]
+  Eigen::Vector3d guidance_ = Eigen::Vector3d::Zero();  // felt fixture force, in plane, low-passed [N]
+  Eigen::Vector2d calib_ = Eigen::Vector2d::Zero();     // misjudgement corrected by felt guidance (u, v) [m]
   double effort_ = 0;       // extra push while the tool lags along the curve [N]
   Eigen::Vector3d base_prev_ = Eigen::Vector3d::Zero();
   double press_ = 0;        // normal force the hand currently means to press with [N]
