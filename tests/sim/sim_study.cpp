@@ -1,10 +1,12 @@
 // The simulated surgeon over several seeds, in process (surgeon_loop.hpp, no DDS):
 // Tasks 1-3 free and with the fixture, same seed in both conditions; prints per seed and
 // the paired comparison. A harness that prints its figures, not a test:
-//   avf_sim_study [seeds=5] [first_seed=1] [skill=0.5] [tasks=123]
+//   avf_sim_study [--marks] [--trace PREFIX] [seeds=5] [first_seed=1] [skill=0.5] [tasks=123]
+// --marks prints every mark; --trace writes PREFIX_free.csv and PREFIX_vf.csv (last seed).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -14,19 +16,43 @@ using namespace avf::sim;
 
 namespace {
 
-double mean_abs_b(const testing::LoopResult& r) {
-  double s = 0;
-  for (const auto& m : r.marks) s += std::abs(m.binormal_error);
-  return r.marks.empty() ? NAN : s / static_cast<double>(r.marks.size());
+int usage(const char* why) {
+  std::fprintf(stderr, "avf_sim_study: %s\nusage: avf_sim_study [--marks] [--trace PREFIX] [seeds=5] "
+               "[first_seed=1] [skill=0.5 in 0..1] [tasks=123]\n", why);
+  return 2;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int seeds = argc > 1 ? std::atoi(argv[1]) : 5;
-  const int first = argc > 2 ? std::atoi(argv[2]) : 1;
-  const double skill = argc > 3 ? std::atof(argv[3]) : 0.5;
-  const std::string tasks = argc > 4 ? argv[4] : "123";
+  bool marks = false;
+  std::string trace;
+  std::vector<std::string> pos;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--marks") {
+      marks = true;
+    } else if (a == "--trace") {
+      if (++i >= argc) return usage("--trace needs a prefix");
+      trace = argv[i];
+    } else {
+      pos.push_back(a);
+    }
+  }
+  if (pos.size() > 4) return usage("too many arguments");
+  int seeds = 5, first = 1;
+  double skill = 0.5;
+  std::string tasks = "123";
+  try {
+    if (pos.size() > 0) seeds = std::stoi(pos[0]);
+    if (pos.size() > 1) first = std::stoi(pos[1]);
+    if (pos.size() > 2) skill = std::stod(pos[2]);
+    if (pos.size() > 3) tasks = pos[3];
+  } catch (const std::exception&) {
+    return usage("seeds and first_seed must be integers, skill a number");
+  }
+  if (seeds < 1 || first < 0 || !(skill >= 0 && skill <= 1)) return usage("seeds >= 1, first_seed >= 0, skill in [0, 1]");
+  if (tasks.empty() || tasks.find_first_not_of("123") != std::string::npos) return usage("tasks are digits 1-3");
   for (char tc : tasks) {
     const int k = tc - '0';
     const auto def = testing::task(k);
@@ -36,25 +62,20 @@ int main(int argc, char** argv) {
       SurgeonParams p;
       p.seed = static_cast<std::uint64_t>(first + i);
       p.skill = skill;
-      p.pedal_on_path = true;
-      if (const char* v = std::getenv("AVF_STUDY_PLACE")) p.motion.placement_tolerance = std::atof(v);
-      if (const char* v = std::getenv("AVF_STUDY_DEADBAND")) p.motion.visual_dead_band = std::atof(v);
-      if (const char* v = std::getenv("AVF_STUDY_MAXCORR")) p.motion.visual_max_correction = std::atof(v);
-      avf::fixture::FixtureParams fp;
-      if (const char* d = std::getenv("AVF_STUDY_DELTA_B")) fp.delta_bar_b = std::atof(d);
-      if (const char* kb = std::getenv("AVF_STUDY_K_B")) fp.k_b = std::atof(kb);
-      const char* trace = std::getenv("AVF_STUDY_TRACE");  // PREFIX: PREFIX_free.csv, PREFIX_vf.csv
-      if (trace) setenv("AVF_SIM_TRACE", (std::string(trace) + "_free.csv").c_str(), 1);
-      const auto f = testing::run_trial(def, p, false, 120.0, false, fp);
-      if (trace) setenv("AVF_SIM_TRACE", (std::string(trace) + "_vf.csv").c_str(), 1);
-      const auto v = testing::run_trial(def, p, true, 120.0, false, fp);
-      const double ef = k == 2 ? mean_abs_b(f) : f.mean(), ev = k == 2 ? mean_abs_b(v) : v.mean();
+      p.pedal_on_path = true;  // as sim-operator runs it
+      testing::LoopOptions opt;
+      if (!trace.empty()) opt.trace_file = trace + "_free.csv";
+      const auto f = testing::run_trial(def, p, false, opt);
+      if (!trace.empty()) opt.trace_file = trace + "_vf.csv";
+      const auto v = testing::run_trial(def, p, true, opt);
+      const double ef = k == 2 ? f.mean_abs_binormal() : f.mean(), ev = k == 2 ? v.mean_abs_binormal() : v.mean();
       std::printf("task %d seed %d: free %.3f mm (%.1f s%s) vf %.3f mm (%.1f s%s) %+.0f %%", k, first + i, 1e3 * ef,
                   f.duration_s, f.done ? "" : " NOT DONE", 1e3 * ev, v.duration_s, v.done ? "" : " NOT DONE",
                   100 * (ev - ef) / ef);
-      if (k == 3) std::printf("  | marks |x_b| free %.3f vf %.3f mm", 1e3 * mean_abs_b(f), 1e3 * mean_abs_b(v));
+      if (k == 3)
+        std::printf("  | marks |x_b| free %.3f vf %.3f mm", 1e3 * f.mean_abs_binormal(), 1e3 * v.mean_abs_binormal());
       std::printf("  | max hand %.1f N, max f_ve %.1f N\n", v.max_hand_force, v.max_fixture_force);
-      if (std::getenv("AVF_STUDY_MARKS")) {
+      if (marks) {
         for (std::size_t m = 0; m < f.marks.size() || m < v.marks.size(); ++m) {
           std::printf("    mark %zu: free b %+.3f in-plane %.3f | vf b %+.3f in-plane %.3f\n", m + 1,
                       m < f.marks.size() ? 1e3 * f.marks[m].binormal_error : NAN,

@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <cmath>
 #include <deque>
+#include <string>
 #include <vector>
 
 #include "avf/fixture/virtual_fixture.hpp"
@@ -42,13 +43,18 @@ struct LoopResult {
   double max_hand_force = 0;
   double max_fixture_force = 0;
   std::uint64_t missed = 0;
-  std::vector<double> tip_x;  // for spectra (tremor at the tip), sampled every tick
   double mean() const {
     double s = 0;
     for (double e : trace_errors) s += e;
     return trace_errors.empty() ? 0 : s / static_cast<double>(trace_errors.size());
   }
   double max() const { return trace_errors.empty() ? 0 : *std::max_element(trace_errors.begin(), trace_errors.end()); }
+  // Task 2 and 3: the mean abs. binormal error of the marks [m].
+  double mean_abs_binormal() const {
+    double s = 0;
+    for (const auto& m : marks) s += std::abs(m.binormal_error);
+    return marks.empty() ? 0.0 : s / static_cast<double>(marks.size());
+  }
   double percentile(double q) const {
     if (trace_errors.empty()) return 0;
     std::vector<double> e = trace_errors;
@@ -63,10 +69,15 @@ inline robot::ModelParams miro() {
   return p;
 }
 
-// Runs one trial of `task` until the surgeon is done or max_s of simulated time.
+struct LoopOptions {
+  double max_s = 120.0;                // give up after this much simulated time
+  fixture::FixtureParams fixture;      // with_fixture: its parameters
+  std::string trace_file;              // every 10th tick as CSV ("": $AVF_SIM_TRACE if set)
+};
+
+// Runs one trial of `task` until the surgeon is done or options.max_s of simulated time.
 inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParams& sp, bool with_fixture,
-                            double max_s = 120.0, bool record_tip = false,
-                            const fixture::FixtureParams& fixture_params = {}) {
+                            const LoopOptions& options = {}) {
   robot::SimPlant plant;
   robot::SimBackend backend(plant);
   robot::DriverParams dp;
@@ -81,7 +92,7 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
   if (!why.empty()) throw std::runtime_error(why);
 
   fixture::VirtualFixture vf;
-  vf.configure(fixture_params);
+  vf.configure(options.fixture);
   vf.set_path(&task.path);
   SimulatedSurgeon surgeon;
   surgeon.configure(sp);
@@ -97,11 +108,11 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
   const double rest = sp.muscle.rest;
   bool started = false, was_transit = false, lifted = false;
   LoopResult::Transit current;
-  const Eigen::Vector3d n = task.plane.normal;
-  double s_hint = 0;
-  const auto max_ticks = static_cast<std::uint64_t>(max_s / dp.period_s);
-  // AVF_SIM_TRACE=FILE: every 10th tick as CSV, for looking at a run.
-  std::FILE* trace = std::getenv("AVF_SIM_TRACE") ? std::fopen(std::getenv("AVF_SIM_TRACE"), "w") : nullptr;
+  const auto max_ticks = static_cast<std::uint64_t>(options.max_s / dp.period_s);
+  // A trace of the run, for looking at it.
+  const char* env_trace = std::getenv("AVF_SIM_TRACE");
+  const std::string trace_file = !options.trace_file.empty() ? options.trace_file : env_trace ? env_trace : "";
+  std::FILE* trace = trace_file.empty() ? nullptr : std::fopen(trace_file.c_str(), "w");
   if (trace) std::fprintf(trace, "t,phase,tip_x,tip_y,tip_z,ref_x,ref_y,ref_z,xd_x,xd_y,xd_z,f_x,f_y,f_z,fve_x,fve_y,fve_z,contact,fc,c,vf_state,delta_b,dev_n,dev_b,s_vm,s_near,d_near,drift_u,drift_v,fve_t,fve_n,fve_b,fh_t,fh_n,fh_b\n");
   for (std::uint64_t k = 0; k < max_ticks; ++k) {
     driver.sense(k);
@@ -119,7 +130,6 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
     surgeon.update(in, out);
     plant.set_hand_wrench(out.force);
     r.max_hand_force = std::max(r.max_hand_force, out.force.norm());
-    if (record_tip) r.tip_x.push_back(snap.tip.x());
 
     // Stand-in for myo-bridge + intent-estimator: normalised drive, 0.5 s boxcar.
     const double level = std::clamp((out.co_contraction - rest) / (1.0 - rest), 0.0, 1.0);
@@ -148,13 +158,12 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
     }
 
     // Metrics.
+    const Eigen::Vector3d p_plane = task.plane.project(snap.tip);
     if (out.tracing) {
       ++r.trace_ticks;
       if (snap.in_contact) {
         ++r.trace_contact_ticks;
-        const Eigen::Vector3d p = snap.tip - (snap.tip - task.plane.origin).dot(n) * n;
-        s_hint = task.path.project_global(p);
-        r.trace_errors.push_back((task.path.position(s_hint) - p).norm());
+        r.trace_errors.push_back((task.path.position(task.path.project_global(p_plane)) - p_plane).norm());
       }
     }
     if (out.in_transit && !was_transit) {
@@ -174,7 +183,6 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
     was_transit = out.in_transit;
 
     if (trace && k % 10 == 0) {
-      const Eigen::Vector3d p_plane = snap.tip - (snap.tip - task.plane.origin).dot(n) * n;
       const double s_near = task.path.project_global(p_plane);
       std::fprintf(trace, "%.3f,%s,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%d,%.3f,%.3f,%d,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n",
                    out.t, to_string(out.phase), snap.tip.x(), snap.tip.y(), snap.tip.z(), out.reference.x(),

@@ -72,13 +72,12 @@ TEST(SurgeonClosedLoop, Task2MarksLandNearTheTargetCentres) {
     print(vf ? "task 2 vf" : "task 2 free", r);
     ASSERT_TRUE(r.done);
     ASSERT_EQ(r.marks.size(), t2.targets.size());
-    double mean_b = 0;
     for (std::size_t k = 0; k < r.marks.size(); ++k) {
       EXPECT_EQ(r.marks[k].target, static_cast<int>(k));  // in the task's (clockwise) order
       EXPECT_FALSE(r.marks[k].given_up);
       EXPECT_LT(r.marks[k].in_plane_error, 5e-3);
-      mean_b += std::abs(r.marks[k].binormal_error) / static_cast<double>(r.marks.size());
     }
+    const double mean_b = r.mean_abs_binormal();
     std::printf("task 2 %s: mean |binormal error| %.3f mm\n", vf ? "vf" : "free", 1e3 * mean_b);
     EXPECT_LT(mean_b, 3e-3);
     EXPECT_GT(mean_b, 0.05e-3);
@@ -106,12 +105,6 @@ TEST(SurgeonClosedLoop, Task3CoContractsBeforeEachTransitAndRelaxesNearThePath) 
   }
 }
 
-double mean_abs_binormal(const testing::LoopResult& r) {
-  double s = 0;
-  for (const auto& m : r.marks) s += std::abs(m.binormal_error);
-  return r.marks.empty() ? 0.0 : s / static_cast<double>(r.marks.size());
-}
-
 // The paper's objective results as paired comparisons over four seeded subjects: the
 // tracking error in Tasks 1 and 3 and the binormal target error in Task 2 are lower with
 // the fixture on average and for at least three of the four (the same subject, the same
@@ -125,8 +118,8 @@ TEST(SurgeonClosedLoop, TheFixtureLowersEveryTasksErrorOverFourSubjects) {
       const auto f = run_trial(def, subject(seed), false);
       const auto v = run_trial(def, subject(seed), true);
       ASSERT_TRUE(f.done && v.done) << "task " << k << " seed " << seed;
-      const double ef = k == 2 ? mean_abs_binormal(f) : f.mean();
-      const double ev = k == 2 ? mean_abs_binormal(v) : v.mean();
+      const double ef = k == 2 ? f.mean_abs_binormal() : f.mean();
+      const double ev = k == 2 ? v.mean_abs_binormal() : v.mean();
       std::printf("task %d seed %llu: free %.3f mm, vf %.3f mm (%+.0f %%)\n", k,
                   static_cast<unsigned long long>(seed), 1e3 * ef, 1e3 * ev, 100 * (ev - ef) / ef);
       sum_free += ef;

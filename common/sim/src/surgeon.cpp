@@ -18,6 +18,18 @@ constexpr double kTraceCorrectionLeak = 1.0;  // tracing: leak of the visual cor
 constexpr double kTouchClearance = 1e-3;  // touch-down: height held while positioning [m]
 constexpr double kDriftStep = 5e-4;      // arc-length step of the drift table [m]
 
+// One exact Ornstein-Uhlenbeck step of the 2-D drift over a distance ds along the path,
+// clamped to max_offset so it never wanders off.
+template <class Rng>
+void ou_step(Eigen::Vector2d& d, double ds, const DriftParams& p, double noise_scale, Rng& rng,
+             std::normal_distribution<double>& normal) {
+  const double a = std::exp(-std::abs(ds) / p.length_scale);
+  const double b = p.sigma * noise_scale * std::sqrt(1 - a * a);
+  for (int i = 0; i < 2; ++i) d[i] = a * d[i] + b * normal(rng);
+  const double n = d.norm();
+  if (n > p.max_offset && n > 0) d *= p.max_offset / n;
+}
+
 // First-order approach of `value` toward `target` with time constant tau over dt.
 double approach(double value, double target, double dt, double tau) {
   if (tau <= 0) return target;
@@ -201,32 +213,27 @@ Eigen::Vector3d SimulatedSurgeon::step_tremor(double dt) {
 }
 
 Eigen::Vector2d SimulatedSurgeon::step_drift(double ds) {
-  // Exact Ornstein-Uhlenbeck step in arc length; clamped so it never wanders off.
-  const double a = std::exp(-std::abs(ds) / p_.drift.length_scale);
-  const double sigma = p_.drift.sigma * noise_scale_;
-  const double b = sigma * std::sqrt(1 - a * a);
-  for (int i = 0; i < 2; ++i) drift_[i] = a * drift_[i] + b * normal_(rng_);
-  const double n = drift_.norm();
-  if (n > p_.drift.max_offset && n > 0) drift_ *= p_.drift.max_offset / n;
+  ou_step(drift_, ds, p_.drift, noise_scale_, rng_, normal_);
   return drift_;
 }
 
 void SimulatedSurgeon::draw_drift() {
-  // Over the path and a margin either side, from its own stream per (seed, task), with the
-  // main stream's state kept: tremor and muscle noise go on as before.
-  const std::mt19937_64 saved_rng = rng_;
-  const auto saved_normal = normal_;
-  rng_.seed(p_.seed ^ (0xD21F7ULL + 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(task_->task)));
-  normal_.reset();
+  // Over the path and a margin either side, from its own stream per (seed, task): the
+  // main stream (tremor, muscle noise) is left as it is.
+  std::mt19937_64 rng(p_.seed ^ (0xD21F7ULL + 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(task_->task)));
+  std::normal_distribution<double> normal(0.0, 1.0);
   const double margin = 0.05;
   drift_s0_ = -margin;
   const auto n = static_cast<std::size_t>((task_->path.length() + 2 * margin) / kDriftStep) + 2;
-  drift_table_.assign(n, Eigen::Vector2d::Zero());
+  drift_table_.resize(n);
   const double sigma = p_.drift.sigma * noise_scale_;
-  drift_ = Eigen::Vector2d(sigma * normal_(rng_), sigma * normal_(rng_));  // stationary start
-  for (std::size_t i = 0; i < n; ++i) drift_table_[i] = i == 0 ? drift_ : step_drift(kDriftStep);
-  rng_ = saved_rng;
-  normal_ = saved_normal;
+  Eigen::Vector2d d(sigma * normal(rng), sigma * normal(rng));  // stationary start
+  drift_table_[0] = d;
+  for (std::size_t i = 1; i < n; ++i) {
+    ou_step(d, kDriftStep, p_.drift, noise_scale_, rng, normal);
+    drift_table_[i] = d;
+  }
+  drift_ = d;
 }
 
 Eigen::Vector2d SimulatedSurgeon::drift_at(double s) const {
@@ -238,8 +245,7 @@ Eigen::Vector2d SimulatedSurgeon::drift_at(double s) const {
 }
 
 double SimulatedSurgeon::path_s(const Eigen::Vector3d& p) const {
-  const Eigen::Vector3d n = task_->plane.normal;
-  return task_->path.project_global(p - (p - task_->plane.origin).dot(n) * n);
+  return task_->path.project_global(task_->plane.project(p));
 }
 
 Eigen::Vector3d SimulatedSurgeon::above(const Eigen::Vector3d& p, double height) const {
@@ -559,7 +565,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
           // friction would pin the tip where it touched.
           const Eigen::Vector3d just_above = st.to + kTouchClearance * n;
           muscle = p_.muscle.trace;
-          const Eigen::Vector2d seen = drift_ + aim_ + calib_;
+          const Eigen::Vector2d seen = misjudgement();
           const Eigen::Vector3d e = just_above + seen.x() * task_->plane.u + seen.y() * task_->plane.v - x;
           const bool placed = (e - e.dot(n) * n).norm() < p_.motion.placement_tolerance;
           if (!placed_ && lambda >= 1.0 && placed) {
@@ -594,8 +600,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
       case Phase::kHoverTrace: {
         const double dir = st.s_to >= st.s_from ? 1.0 : -1.0;
         // Where the tip is along the curve (its projection on the paper).
-        const Eigen::Vector3d on_plane = x - (x - task_->plane.origin).dot(n) * n;
-        s_tip_ = path.project_local(on_plane, s_tip_, 0.01);
+        s_tip_ = path.project_local(task_->plane.project(x), s_tip_, 0.01);
         double want = speed_at(s_ref_);
         const double lag = dir * (s_ref_ - s_tip_);
         if (lag > p_.motion.max_lead) want = 0;  // wait for the tool
@@ -670,18 +675,16 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
   // Noise processes run while a trial runs (the tool is held still otherwise).
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   if (active) {
-    // The guiding force felt, in the plane of the paper (the normal part is the paper's
-    // and the tool's business: pressing is planned separately).
-    Eigen::Vector3d felt = in.fixture_force.allFinite() ? in.fixture_force : Eigen::Vector3d::Zero();
-    // Across the line only (the line's direction at the tool's nearest point, warm-started
-    // from the last tick's): along it the fixture's virtual mass carries the tool, which
-    // says nothing about where the line is.
-    const Eigen::Vector3d on_plane = x - (x - task_->plane.origin).dot(task_->plane.normal) * task_->plane.normal;
-    s_felt_ = task_->path.project_local(on_plane, s_felt_, 0.01);
+    // The guiding force felt: its part across the line in the plane of the paper, at the
+    // tool's nearest point (warm-started from the last tick's). Along the line the
+    // fixture's virtual mass carries the tool, which says nothing about where the line
+    // is; the normal part is the paper's and the pressing's business.
+    s_felt_ = task_->path.project_local(task_->plane.project(x), s_felt_, 0.01);
     path::Frame felt_frame;
     task_->path.evaluate(s_felt_, felt_frame);
     const Eigen::Vector3d across = task_->plane.normal.cross(felt_frame.e_t).normalized();
-    felt = felt.dot(across) * across;
+    const Eigen::Vector3d felt =
+        in.fixture_force.allFinite() ? Eigen::Vector3d(in.fixture_force.dot(across) * across) : Eigen::Vector3d::Zero();
     const double gtau = p_.motion.guidance_filter_s;
     guidance_ += (felt - guidance_) * (gtau > 0 ? 1.0 - std::exp(-dt / gtau) : 1.0);
     const double gn = guidance_.norm();
@@ -707,12 +710,12 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
       const Eigen::Vector2d a(across.dot(task_->plane.u), across.dot(task_->plane.v));
       if (guided) {
         const double k = 1.0 - std::exp(-dt / p_.motion.guidance_recentre_s);
-        calib_ -= k * a.dot(drift_ + aim_ + calib_) * a;
+        calib_ -= k * a.dot(misjudgement()) * a;
       } else {
         calib_ *= std::exp(-dt / p_.motion.guidance_memory_s);
       }
     }
-    const Eigen::Vector2d bias = drift_ + aim_ + calib_;  // where the person misplaces the line (u, v)
+    const Eigen::Vector2d bias = misjudgement();
     // Visual correction while positioning on a target (not once the mark is pressed).
     const Phase ph = step_ < plan_.size() ? plan_[step_].phase : Phase::kDone;
     // Touching down (on a target or the start of the curve) and marking, until pressed.
@@ -750,8 +753,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
     } else if (ph != Phase::kMark && ph != Phase::kTouchDown) {  // pressing: keep it; otherwise forget it slowly
       correction_ *= std::exp(-dt / 0.5);
     }
-    const Eigen::Vector2d plane_offset = bias;
-    offset = tremor_x_ + correction_ + plane_offset.x() * task_->plane.u + plane_offset.y() * task_->plane.v;
+    offset = tremor_x_ + correction_ + bias.x() * task_->plane.u + bias.y() * task_->plane.v;
     offset_ = offset;
   }
 
@@ -798,7 +800,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
   out.reference = reference;
   out.tremor = tremor_x_;
   out.drift = drift_;
-  out.misjudgement = drift_ + aim_ + calib_;
+  out.misjudgement = misjudgement();
   out.co_contraction = std::clamp(c_, 0.0, 1.0);
   out.marks_done = static_cast<int>(marks_.size());
   // The pedal goes down once the tool is on the path (the first trace, hover or mark),

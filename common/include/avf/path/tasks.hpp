@@ -21,6 +21,8 @@ struct DrawingPlane {
   Eigen::Vector3d v = Eigen::Vector3d::UnitY();      // normal x u
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ(); // away from the surface, toward the tool
   Eigen::Vector3d to_base(double pu, double pv) const { return origin + pu * u + pv * v; }
+  // The point of the plane nearest to p (p moved along the normal onto it).
+  Eigen::Vector3d project(const Eigen::Vector3d& p) const { return p - (p - origin).dot(normal) * normal; }
 };
 
 struct Target {

@@ -30,7 +30,8 @@
 //
 // Time: dt comes from the input stamps (RobotState.stamp_ns, the simulation's clock), so
 // runs repeat exactly; a jump is clamped to max_dt_s. Randomness: one std::mt19937_64
-// seeded from (seed, task) at start().
+// seeded from (seed, task) at start(); the drift and the aiming errors from streams of
+// their own.
 //
 // Real-time: update() allocates nothing and never throws; configure() and start() may
 // allocate and throw config::ConfigError.
@@ -243,6 +244,8 @@ class SimulatedSurgeon {
   void reseed(std::uint64_t task_salt);
   void draw_drift();
   double path_s(const Eigen::Vector3d& p) const;  // arc length of p's nearest path point
+  // Where the person misplaces the line (u, v): drift + aim, less what felt guidance taught.
+  Eigen::Vector2d misjudgement() const { return drift_ + aim_ + calib_; }
   void plan(const SurgeonInput& measured);
   void add_move(int segment, int target, const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                 Phase phase, bool transit, bool relax_near_end);
