@@ -4,10 +4,10 @@
 # session database it leaves:
 #  - six completed trials; robot_state, fixture_command and fixture_state without a
 #    missing sample; every metric finite;
-#  - the fixture reduces the tracking error in Task 1 against free motion with the same
-#    seed (Task 2's binormal target error and Task 3's tracking error are printed, not
-#    asserted: in the whole lab the effect there is small or absent so far, while the
-#    in-process loop shows and asserts it over four seeds, avf_sim_closed_loop_tests);
+#  - the fixture reduces, against free motion with the same seed, the tracking error in
+#    Tasks 1 and 3 and the binormal target error at the marks in Task 2, and every
+#    target is marked once (the in-process loop asserts the same over four seeds,
+#    avf_sim_closed_loop_tests);
 #  - Task 3 uses the clutch: the activation crosses the threshold, the fixture widens
 #    (disengages) and engages again, and the rendered force never steps by more than the
 #    rate limit allows in one tick.
@@ -50,14 +50,14 @@ check(len(vals) > 0 and all(v is not None and math.isfinite(v) for _, _, v in va
 m = {(tr, n): v for tr, n, v in vals}
 def metric(task, cond, name):
     return m.get((tid.get((task, cond)), name))
-f, v = metric(1, "free", "tracking_error_mean"), metric(1, "vf", "tracking_error_mean")
-check(f is not None and v is not None and v < f, f"task 1 tracking_error_mean: free {1e3 * (f or 0):.3f} mm, VF {1e3 * (v or 0):.3f} mm")
-# Not asserted yet (issue 7 stays open on it): with every trial from the same start
-# pose, the simulated surgeon marks Task 2's targets and traces Task 3 no better with
-# the fixture than without. Printed, so each run shows where it stands.
-for task, name in ((2, "target_error_b_mean_abs"), (3, "tracking_error_mean")):
+for task, name in ((1, "tracking_error_mean"), (2, "target_error_b_mean_abs"), (3, "tracking_error_mean")):
     f, v = metric(task, "free", name), metric(task, "vf", name)
-    print(f"not asserted (issue 7): task {task} {name}: free {1e3 * (f or 0):.3f} mm, VF {1e3 * (v or 0):.3f} mm")
+    check(f is not None and v is not None and v < f,
+          f"task {task} {name}: free {1e3 * (f or 0):.3f} mm, VF {1e3 * (v or 0):.3f} mm ({100 * ((v or 0) - (f or 1)) / (f or 1):+.0f} %)")
+for task in (2, 3):
+    for cond in ("free", "vf"):
+        marks, targets = metric(task, cond, "marks"), metric(task, cond, "targets_marked")
+        check(marks == 6 and targets == 6, f"task {task} {cond}: {marks} marks on {targets} of 6 targets")
 
 # Task 3 with the fixture: the clutch.
 t3 = tid.get((3, "vf"))

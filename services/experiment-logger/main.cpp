@@ -54,11 +54,13 @@ struct Params {
                  "reference path: the Path topic's (task file if none received) or always the task file's",
                  {"path_topic", "task_file"});
         m.number("mark_capture_radius", metrics.mark_capture_radius, {.min = 0.0, .max = 1.0, .min_exclusive = true}, "m",
-                 "a contact onset within this of a target centre (in the plane) is a mark");
+                 "a press within this of a target centre (in the plane) is a mark");
         m.number("mark_window_s", metrics.mark_window_s, {.min = 0.0, .max = 10.0, .min_exclusive = true}, "s",
                  "mark position: mean tip position over this first part of the contact");
         m.number("contact_debounce_s", metrics.contact_debounce_s, {.min = 0.0, .max = 1.0}, "s",
                  "contact breaks shorter than this do not end a contact episode");
+        m.number("mark_press_force", metrics.mark_press_force, {.min = 0.0, .max = 50.0}, "N",
+                 "a contact episode is a mark once its contact force reaches this (0: every contact)");
       });
       s.require(batch_rows <= queue_capacity, "batch_rows", "must not exceed queue_capacity (" +
                                                                std::to_string(queue_capacity) + ")");

@@ -6,7 +6,7 @@
 //   avf_logger_test_publisher TASK.json --offset M [--speed M/S] [--seconds S] [--rate HZ] [--marks 1]
 //
 // --marks 1: instead of tracing, visit the task's targets in turn: 150 ms lifted 5 mm
-// above the plane, then 200 ms pressed at the target centre moved `offset` across the
+// above the plane, then 200 ms pressed (2 N) at the target centre moved `offset` across the
 // path in the plane (Task 2's marks; the binormal error is offset * |P e_b|).
 //
 // Runs until SIGTERM/SIGINT (or S seconds); sleeps to absolute deadlines. Prints
@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
     const Eigen::Vector3d across = (e_b - n * n.dot(e_b)).normalized();
     const Eigen::Vector3d tip = f.position + offset * across + lift * n;
     rs.in_contact(contact);
+    rs.contact_force(contact ? 2.0 : 0.0);  // pressed firmly enough to mark (1 N)
     const Eigen::Vector3d force = kForceN * f.e_n + kForceB * e_b;
     const auto stamp = static_cast<std::int64_t>(seq) * period_ns;
     rs.stamp_ns(stamp);

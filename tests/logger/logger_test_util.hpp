@@ -63,19 +63,21 @@ inline std::vector<TableSchema> test_tables() {
                 {"tip_position_0", ColumnType::kReal}, {"tip_position_1", ColumnType::kReal},
                 {"tip_position_2", ColumnType::kReal}, {"f_h_0", ColumnType::kReal},
                 {"f_h_1", ColumnType::kReal}, {"f_h_2", ColumnType::kReal},
-                {"in_contact", ColumnType::kInteger}, {"note", ColumnType::kText}};
+                {"in_contact", ColumnType::kInteger}, {"contact_force", ColumnType::kReal},
+                {"note", ColumnType::kText}};
   TableSchema hb{"heartbeat", "avf/heartbeat", {{"name", ColumnType::kText}, {"uptime_ms", ColumnType::kInteger}}, -1};
   return {rs, hb};
 }
 
-// Tip at x = 0.01 + seq * 1e-4 on the straight path, 2 mm off in y, in contact; f_h known.
+// Tip at x = 0.01 + seq * 1e-4 on the straight path, 2 mm off in y, in contact (1.5 N);
+// f_h known.
 inline Row robot_row(std::int64_t seq) {
   Row r;
   r.table = 0;
   r.recv_ns = seq;
   r.writer = 42;
   r.values = {seq * 1'000'000, seq, 0.01 + static_cast<double>(seq % 1500) * 1e-4, 2e-3, 0.0,
-              0.0, 0.3, -0.4, std::int64_t{1}, std::string("a,b \"q\"")};
+              0.0, 0.3, -0.4, std::int64_t{1}, 1.5, std::string("a,b \"q\"")};
   return r;
 }
 

@@ -127,7 +127,7 @@ TEST(Forces, CircleFrameRotatesWithThePath) {
 // Appends a contact episode of `ms` samples at 1 kHz at `p`, preceded by 50 ms lifted.
 void press(std::vector<TrialSample>& s, const Eigen::Vector3d& p, int ms, double& t) {
   for (int k = 0; k < 50; ++k, t += 1e-3) s.push_back({t, p + Eigen::Vector3d(0, 0, 0.01), Eigen::Vector3d::Zero(), false});
-  for (int k = 0; k < ms; ++k, t += 1e-3) s.push_back({t, p, Eigen::Vector3d::Zero(), true});
+  for (int k = 0; k < ms; ++k, t += 1e-3) s.push_back({t, p, Eigen::Vector3d::Zero(), true, 2.0});
 }
 
 TEST(TargetError, BinormalComponentAtEachMark) {
@@ -171,9 +171,9 @@ TEST(TargetError, MarkPositionIsTheOnsetWindowAndShortBreaksAreOneMark) {
   double t = 0;
   for (int k = 0; k < 50; ++k, t += 1e-3) s.push_back({t, {0.1, 0, 0.01}, {}, false});
   // 100 ms at y = -1 mm (the press), then sliding away to y = -6 mm: the mark is the press.
-  for (int k = 0; k < 100; ++k, t += 1e-3) s.push_back({t, {0.1, -1e-3, 0}, {}, true});
+  for (int k = 0; k < 100; ++k, t += 1e-3) s.push_back({t, {0.1, -1e-3, 0}, {}, true, 2.0});
   for (int k = 0; k < 5; ++k, t += 1e-3) s.push_back({t, {0.1, -1e-3, 0}, {}, false});  // 5 ms break < 20 ms debounce
-  for (int k = 0; k < 300; ++k, t += 1e-3) s.push_back({t, {0.1, -1e-3 - 5e-3 * k / 300.0, 0}, {}, true});
+  for (int k = 0; k < 300; ++k, t += 1e-3) s.push_back({t, {0.1, -1e-3 - 5e-3 * k / 300.0, 0}, {}, true, 2.0});
   MetricsOptions o;
   o.mark_window_s = 0.0995;  // exactly the first 100 samples at 1 kHz
   const auto m = compute_trial_metrics(s, r, o);
@@ -183,6 +183,36 @@ TEST(TargetError, MarkPositionIsTheOnsetWindowAndShortBreaksAreOneMark) {
   // is still within the capture radius: two marks.
   o.contact_debounce_s = 0.001;
   EXPECT_EQ(compute_trial_metrics(s, r, o).marks.size(), 2u);
+}
+
+TEST(TargetError, ABrushIsNoMarkAndTheMarkIsWhereThePressBegins) {
+  auto r = straight_reference();
+  r.targets = {{0.10, 0, 0}};
+  std::vector<TrialSample> s;
+  double t = 0;
+  for (int k = 0; k < 50; ++k, t += 1e-3) s.push_back({t, {0.1, 0, 0.01}, {}, false});
+  // A brush 4 mm beside the centre (0.2 N), lifted, then a touch 3 mm beside it that
+  // slides to 0.5 mm and presses there (2 N).
+  for (int k = 0; k < 80; ++k, t += 1e-3) s.push_back({t, {0.1, -4e-3, 0}, {}, true, 0.2});
+  for (int k = 0; k < 50; ++k, t += 1e-3) s.push_back({t, {0.1, -4e-3, 1e-3}, {}, false});
+  for (int k = 0; k < 100; ++k, t += 1e-3) s.push_back({t, {0.1, -3e-3 + 2.5e-3 * k / 100.0, 0}, {}, true, 0.5});
+  for (int k = 0; k < 300; ++k, t += 1e-3) s.push_back({t, {0.1, -0.5e-3, 0}, {}, true, 2.0});
+  MetricsOptions o;
+  const auto m = compute_trial_metrics(s, r, o);
+  ASSERT_EQ(m.marks.size(), 1u);
+  EXPECT_EQ(m.touches, 1u);
+  EXPECT_NEAR(m.marks[0].error_b, 0.5e-3, 1e-12);  // e_b = -y
+  // Without a press force every contact episode marks from its onset: two marks, the
+  // brush at +4 mm and the touch at about +1.76 mm (the mean of its first 0.1 s, sliding
+  // from 3 mm toward 0.5 mm).
+  o.mark_press_force = 0;
+  const auto all = compute_trial_metrics(s, r, o);
+  ASSERT_EQ(all.marks.size(), 2u);
+  EXPECT_EQ(all.touches, 0u);
+  EXPECT_NEAR(all.marks[0].error_b, 4e-3, 1e-12);
+  EXPECT_NEAR(all.marks[1].error_b, 1.7625e-3, 1e-4);
+  o.mark_press_force = -1;
+  EXPECT_THROW(compute_trial_metrics(s, r, o), std::invalid_argument);
 }
 
 TEST(Metrics, RowsAreFiniteAndNamed) {

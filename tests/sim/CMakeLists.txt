@@ -4,7 +4,7 @@ include(GoogleTest)
 
 # The in-process closed loop: surgeon + avf::robot::Driver + SimPlant (+ VirtualFixture).
 add_executable(avf_sim_closed_loop_tests test_surgeon_closed_loop.cpp)
-target_link_libraries(avf_sim_closed_loop_tests PRIVATE avf_sim avf_robot GTest::gtest_main avf_warnings)
+target_link_libraries(avf_sim_closed_loop_tests PRIVATE avf_sim avf_robot avf_logger GTest::gtest_main avf_warnings)
 target_compile_definitions(avf_sim_closed_loop_tests PRIVATE AVF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   AVF_ROBOT_URDF="${PROJECT_SOURCE_DIR}/configs/robot/miro_like.urdf")
 gtest_discover_tests(avf_sim_closed_loop_tests PROPERTIES LABELS unit TIMEOUT 900)
@@ -17,6 +17,6 @@ gtest_discover_tests(avf_sim_tests PROPERTIES LABELS unit)
 
 # Several seeds, free vs fixture, printed (a harness, not a test).
 add_executable(avf_sim_study sim_study.cpp)
-target_link_libraries(avf_sim_study PRIVATE avf_sim avf_robot avf_warnings)
+target_link_libraries(avf_sim_study PRIVATE avf_sim avf_robot avf_logger avf_warnings)
 target_compile_definitions(avf_sim_study PRIVATE AVF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   AVF_ROBOT_URDF="${PROJECT_SOURCE_DIR}/configs/robot/miro_like.urdf")

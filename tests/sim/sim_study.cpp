@@ -1,8 +1,9 @@
 // The simulated surgeon over several seeds, in process (surgeon_loop.hpp, no DDS):
 // Tasks 1-3 free and with the fixture, same seed in both conditions; prints per seed and
 // the paired comparison. A harness that prints its figures, not a test:
-//   avf_sim_study [--marks] [--trace PREFIX] [seeds=5] [first_seed=1] [skill=0.5] [tasks=123]
-// --marks prints every mark; --trace writes PREFIX_free.csv and PREFIX_vf.csv (last seed).
+//   avf_sim_study [--marks] [--trace PREFIX] [--plant-seed N] [seeds=5] [first_seed=1] [skill=0.5] [tasks=123]
+// --marks prints every mark; --trace writes PREFIX_free.csv and PREFIX_vf.csv (last seed);
+// --plant-seed draws the simulated robot's torque noise from another stream (default 1).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,7 +18,7 @@ using namespace avf::sim;
 namespace {
 
 int usage(const char* why) {
-  std::fprintf(stderr, "avf_sim_study: %s\nusage: avf_sim_study [--marks] [--trace PREFIX] [seeds=5] "
+  std::fprintf(stderr, "avf_sim_study: %s\nusage: avf_sim_study [--marks] [--trace PREFIX] [--plant-seed N] [seeds=5] "
                "[first_seed=1] [skill=0.5 in 0..1] [tasks=123]\n", why);
   return 2;
 }
@@ -27,6 +28,7 @@ int usage(const char* why) {
 int main(int argc, char** argv) {
   bool marks = false;
   std::string trace;
+  std::int64_t plant_seed = 1;
   std::vector<std::string> pos;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -35,6 +37,13 @@ int main(int argc, char** argv) {
     } else if (a == "--trace") {
       if (++i >= argc) return usage("--trace needs a prefix");
       trace = argv[i];
+    } else if (a == "--plant-seed") {
+      if (++i >= argc) return usage("--plant-seed needs a number");
+      try {
+        plant_seed = std::stoll(argv[i]);
+      } catch (const std::exception&) {
+        return usage("--plant-seed needs an integer");
+      }
     } else {
       pos.push_back(a);
     }
@@ -64,6 +73,7 @@ int main(int argc, char** argv) {
       p.skill = skill;
       p.pedal_on_path = true;  // as sim-operator runs it
       testing::LoopOptions opt;
+      opt.plant_seed = plant_seed;
       if (!trace.empty()) opt.trace_file = trace + "_free.csv";
       const auto f = testing::run_trial(def, p, false, opt);
       if (!trace.empty()) opt.trace_file = trace + "_vf.csv";
@@ -74,6 +84,12 @@ int main(int argc, char** argv) {
                   100 * (ev - ef) / ef);
       if (k == 3)
         std::printf("  | marks |x_b| free %.3f vf %.3f mm", 1e3 * f.mean_abs_binormal(), 1e3 * v.mean_abs_binormal());
+      if (k != 2)
+        std::printf("  | logger: tracking free %.3f vf %.3f mm", 1e3 * f.logged.tracking_error.mean,
+                    1e3 * v.logged.tracking_error.mean);
+      if (k != 1)
+        std::printf("  | logger: %zu/%zu marks, |x_b| free %.3f vf %.3f mm", f.logged.marks.size(), v.logged.marks.size(),
+                    1e3 * f.logged.target_error_b_abs.mean, 1e3 * v.logged.target_error_b_abs.mean);
       std::printf("  | max hand %.1f N, max f_ve %.1f N\n", v.max_hand_force, v.max_fixture_force);
       if (marks) {
         for (std::size_t m = 0; m < f.marks.size() || m < v.marks.size(); ++m) {
@@ -82,6 +98,13 @@ int main(int argc, char** argv) {
                       m < f.marks.size() ? 1e3 * f.marks[m].in_plane_error : NAN,
                       m < v.marks.size() ? 1e3 * v.marks[m].binormal_error : NAN,
                       m < v.marks.size() ? 1e3 * v.marks[m].in_plane_error : NAN);
+        }
+        for (std::size_t m = 0; m < f.logged.marks.size() || m < v.logged.marks.size(); ++m) {
+          std::printf("    logged mark %zu: free target %d b %+.3f | vf target %d b %+.3f\n", m + 1,
+                      m < f.logged.marks.size() ? f.logged.marks[m].target + 1 : 0,
+                      m < f.logged.marks.size() ? 1e3 * f.logged.marks[m].error_b : NAN,
+                      m < v.logged.marks.size() ? v.logged.marks[m].target + 1 : 0,
+                      m < v.logged.marks.size() ? 1e3 * v.logged.marks[m].error_b : NAN);
         }
       }
       std::fflush(stdout);

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "avf/fixture/virtual_fixture.hpp"
+#include "avf/logger/metrics.hpp"
 #include "avf/path/tasks.hpp"
 #include "avf/robot/driver.hpp"
 #include "avf/robot/sim_plant.hpp"
@@ -28,6 +29,9 @@ namespace avf::sim::testing {
 struct LoopResult {
   // Tracking error: in-plane distance of the tip to the curve while tracing in contact [m].
   std::vector<double> trace_errors;
+  // The trial as experiment-logger scores it (every contact sample, marks from presses),
+  // from the same per-tick samples it records.
+  logger::TrialMetrics logged;
   std::size_t trace_ticks = 0, trace_contact_ticks = 0;
   double duration_s = 0;
   bool done = false;
@@ -73,6 +77,7 @@ struct LoopOptions {
   double max_s = 120.0;                // give up after this much simulated time
   fixture::FixtureParams fixture;      // with_fixture: its parameters
   std::string trace_file;              // every 10th tick as CSV ("": $AVF_SIM_TRACE if set)
+  std::int64_t plant_seed = 1;         // the simulated robot's torque-noise stream
 };
 
 // Runs one trial of `task` until the surgeon is done or options.max_s of simulated time.
@@ -84,6 +89,7 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
   dp.model = miro();
   robot::SimParams sim;
   sim.period_s = dp.period_s;
+  sim.seed = options.plant_seed;
   plant.configure(miro(), sim);
   plant.reset();
   robot::Driver driver;
@@ -108,6 +114,8 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
   const double rest = sp.muscle.rest;
   bool started = false, was_transit = false, lifted = false;
   LoopResult::Transit current;
+  std::vector<logger::TrialSample> samples;
+  samples.reserve(static_cast<std::size_t>(options.max_s / dp.period_s));
   const auto max_ticks = static_cast<std::uint64_t>(options.max_s / dp.period_s);
   // A trace of the run, for looking at it.
   const char* env_trace = std::getenv("AVF_SIM_TRACE");
@@ -166,6 +174,8 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
         r.trace_errors.push_back((task.path.position(task.path.project_global(p_plane)) - p_plane).norm());
       }
     }
+    samples.push_back({.t = 1e-9 * static_cast<double>(snap.stamp_ns), .p_tip = snap.tip, .f_h = snap.f_h,
+                       .in_contact = snap.in_contact, .contact_force = snap.contact_force});
     if (out.in_transit && !was_transit) {
       current = {};
       lifted = false;
@@ -202,6 +212,11 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
     }
   }
   if (trace) std::fclose(trace);
+  logger::MetricsReference ref;
+  ref.path = task.path;
+  ref.plane_normal = task.plane.normal;
+  for (const auto& target : task.targets) ref.targets.push_back(target.centre);
+  r.logged = logger::compute_trial_metrics(samples, ref, {});
   r.marks = surgeon.marks();
   r.missed = driver.counters().missed_commands;
   return r;

@@ -109,6 +109,8 @@ TEST(SurgeonClosedLoop, Task3CoContractsBeforeEachTransitAndRelaxesNearThePath) 
 // tracking error in Tasks 1 and 3 and the binormal target error in Task 2 are lower with
 // the fixture on average and for at least three of the four (the same subject, the same
 // misjudgement of each place on the paper in both conditions: what differs is the fixture).
+// Scored as experiment-logger scores the lab's trials (logger::compute_trial_metrics on the
+// same per-tick samples): tracking error over every contact sample, marks from presses.
 TEST(SurgeonClosedLoop, TheFixtureLowersEveryTasksErrorOverFourSubjects) {
   for (int k : {1, 2, 3}) {
     const auto def = task(k);
@@ -118,8 +120,15 @@ TEST(SurgeonClosedLoop, TheFixtureLowersEveryTasksErrorOverFourSubjects) {
       const auto f = run_trial(def, subject(seed), false);
       const auto v = run_trial(def, subject(seed), true);
       ASSERT_TRUE(f.done && v.done) << "task " << k << " seed " << seed;
-      const double ef = k == 2 ? f.mean_abs_binormal() : f.mean();
-      const double ev = k == 2 ? v.mean_abs_binormal() : v.mean();
+      if (k != 1) {
+        // Every target pressed once, and no hovering stall on the way (a free Task 2
+        // trial once took 60-93 s: the tool lagged in the air and nobody pushed it on).
+        EXPECT_EQ(f.logged.marks.size(), def.targets.size()) << "task " << k << " seed " << seed;
+        EXPECT_EQ(v.logged.marks.size(), def.targets.size()) << "task " << k << " seed " << seed;
+        EXPECT_LT(f.duration_s, 60.0) << "task " << k << " seed " << seed;
+      }
+      const double ef = k == 2 ? f.logged.target_error_b_abs.mean : f.logged.tracking_error.mean;
+      const double ev = k == 2 ? v.logged.target_error_b_abs.mean : v.logged.tracking_error.mean;
       std::printf("task %d seed %llu: free %.3f mm, vf %.3f mm (%+.0f %%)\n", k,
                   static_cast<unsigned long long>(seed), 1e3 * ef, 1e3 * ev, 100 * (ev - ef) / ef);
       sum_free += ef;

@@ -14,6 +14,7 @@ void MetricsOptions::validate() const {
   if (!(mark_capture_radius > 0) || !std::isfinite(mark_capture_radius)) throw std::invalid_argument("mark_capture_radius must be > 0");
   if (!(mark_window_s > 0) || !std::isfinite(mark_window_s)) throw std::invalid_argument("mark_window_s must be > 0");
   if (!(contact_debounce_s >= 0) || !std::isfinite(contact_debounce_s)) throw std::invalid_argument("contact_debounce_s must be >= 0");
+  if (!(mark_press_force >= 0) || !std::isfinite(mark_press_force)) throw std::invalid_argument("mark_press_force must be >= 0");
 }
 
 double quantile_sorted(const std::vector<double>& sorted, double q) {
@@ -113,10 +114,18 @@ TrialMetrics compute_trial_metrics(const std::vector<TrialSample>& samples,
     std::set<int> marked;
     std::vector<double> err_b, err_b_abs;
     for (const auto& ep : contact_episodes(samples, options.contact_debounce_s)) {
+      // The press: the first contact sample at the marking force (a brush is no mark).
+      std::size_t press = ep.first;
+      while (press <= ep.last && !(samples[press].in_contact && samples[press].contact_force >= options.mark_press_force))
+        ++press;
+      if (press > ep.last) {
+        ++m.touches;
+        continue;
+      }
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       std::size_t count = 0;
-      const double t0 = samples[ep.first].t;
-      for (std::size_t k = ep.first; k <= ep.last && samples[k].t - t0 <= options.mark_window_s + 1e-12; ++k) {
+      const double t0 = samples[press].t;
+      for (std::size_t k = press; k <= ep.last && samples[k].t - t0 <= options.mark_window_s + 1e-12; ++k) {
         if (!samples[k].in_contact || !samples[k].p_tip.allFinite()) continue;
         sum += samples[k].p_tip;
         ++count;
@@ -168,6 +177,7 @@ std::vector<MetricRow> TrialMetrics::rows() const {
   add("force_n_mean_abs", force_n_mean_abs, "N");
   add("force_b_mean_abs", force_b_mean_abs, "N");
   add("marks", static_cast<double>(marks.size()), "count");
+  if (!marks.empty() || touches > 0) add("touches", static_cast<double>(touches), "count");
   if (!marks.empty()) {
     add("targets_marked", static_cast<double>(targets_marked), "count");
     add("target_error_b_mean_abs", target_error_b_abs.mean, "m");

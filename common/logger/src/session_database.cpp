@@ -251,8 +251,8 @@ std::vector<TrialSample> SessionDatabase::robot_samples(std::int64_t trial) {
   bool has_table = false;
   for (const auto& t : tables_) has_table |= t.name == "robot_state";
   if (!has_table) return out;
-  Statement st(db_, "SELECT stamp_ns, tip_position_0, tip_position_1, tip_position_2, f_h_0, f_h_1, f_h_2, in_contact "
-                    "FROM robot_state WHERE trial = ? ORDER BY id");
+  Statement st(db_, "SELECT stamp_ns, tip_position_0, tip_position_1, tip_position_2, f_h_0, f_h_1, f_h_2, in_contact, "
+                    "contact_force FROM robot_state WHERE trial = ? ORDER BY id");
   st.bind(1, trial);
   while (st.step()) {
     TrialSample s;
@@ -260,6 +260,7 @@ std::vector<TrialSample> SessionDatabase::robot_samples(std::int64_t trial) {
     s.p_tip = {st.real(1), st.real(2), st.real(3)};
     s.f_h = {st.real(4), st.real(5), st.real(6)};
     s.in_contact = st.integer(7) != 0;
+    s.contact_force = st.real(8);
     out.push_back(s);
   }
   return out;

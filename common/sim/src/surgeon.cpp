@@ -149,7 +149,7 @@ void SurgeonParams::declare(config::Section& s) {
               u.number("clutch_lead_s", muscle.clutch_lead_s, {.min = 0.0, .max = 5.0}, "s",
                        "contraction held before lifting (covers the EMG chain's smoothing delay)");
               u.number("relax_distance", muscle.relax_distance, {.min = 0.0, .max = 0.1}, "m",
-                       "relax once the transit is this close to its target, in the plane");
+                       "relax once the tool is this close to the transit's target, in the plane");
             });
   for (const auto& i : validate()) s.require(false, i.key, i.reason);
 }
@@ -544,6 +544,7 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
   Eigen::Vector3d reference = hold_;
   double press_target = 0;
   const bool active = running_ && !done_ && task_ != nullptr;
+  hover_waiting_ = false;
   if (running_ && task_ != nullptr) t_ = 1e-9 * static_cast<double>(in.stamp_ns - start_ns_);
 
   if (active) {
@@ -590,7 +591,9 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
         s_here_ = st.s_from + (st.s_to - st.s_from) * (placed_ ? 1.0 : lambda);
         if (st.transit) {
           out.in_transit = true;
-          const Eigen::Vector3d d = st.to - base_;
+          // Relaxed once the tool (what the person watches), not the plan, is near the
+          // target: relaxed over a lagging tool, the clutch would close in mid-transit.
+          const Eigen::Vector3d d = st.to - x;
           if (st.relax_near_end && (d - d.dot(n) * n).norm() < p_.muscle.relax_distance) relaxed_ = true;
           muscle = relaxed_ ? muscle : p_.muscle.clutch;
         }
@@ -604,6 +607,10 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
         double want = speed_at(s_ref_);
         const double lag = dir * (s_ref_ - s_tip_);
         if (lag > p_.motion.max_lead) want = 0;  // wait for the tool
+        // Hovering, nothing holds the tool back but the hand's own lag: the person pushes
+        // toward the waiting point (on the paper the fixture or friction may hold it, and a
+        // push there would drag the tool through the corridor).
+        hover_waiting_ = st.phase == Phase::kHoverTrace && lag > p_.motion.max_lead;
         effort_ += (lag > 0.5 * p_.motion.max_lead ? 1.0 : -1.0) * p_.motion.extra_push_rate * dt;
         effort_ = std::clamp(effort_, 0.0, p_.motion.extra_push_max);
         s_dot_ = approach(s_dot_, want, dt, 0.15);
@@ -772,11 +779,18 @@ void SimulatedSurgeon::update(const SurgeonInput& in, SurgeonOutput& out) {
   // Feed-forward push along the planned motion (in the plane of the paper).
   Eigen::Vector3d push_target = Eigen::Vector3d::Zero();
   if (active && dt > 0 && task_ != nullptr) {
-    Eigen::Vector3d vb = (base_ - base_prev_) / dt;
-    vb -= vb.dot(task_->plane.normal) * task_->plane.normal;
-    const double speed = vb.norm();
-    const double v_ref = 0.3 * p_.motion.trace_speed * speed_scale_;
-    if (speed > 1e-6) push_target = (p_.motion.push_force + effort_) * std::min(1.0, speed / v_ref) * vb / speed;
+    if (hover_waiting_) {
+      Eigen::Vector3d to = base_ - x;
+      to -= to.dot(task_->plane.normal) * task_->plane.normal;
+      const double dn = to.norm();
+      if (dn > 1e-9) push_target = (p_.motion.push_force + effort_) * to / dn;
+    } else {
+      Eigen::Vector3d vb = (base_ - base_prev_) / dt;
+      vb -= vb.dot(task_->plane.normal) * task_->plane.normal;
+      const double speed = vb.norm();
+      const double v_ref = 0.3 * p_.motion.trace_speed * speed_scale_;
+      if (speed > 1e-6) push_target = (p_.motion.push_force + effort_) * std::min(1.0, speed / v_ref) * vb / speed;
+    }
   }
   base_prev_ = base_;
   for (int i = 0; i < 3; ++i) push_[i] = approach(push_[i], push_target[i], dt, 0.1);

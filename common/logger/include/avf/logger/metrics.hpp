@@ -7,11 +7,12 @@
 //                  path point closest to P p_tip(k) (the path lies in the plane), over the
 //                  samples with in_contact; reported as mean, median, IQR (q3 - q1), max.
 //  mark            a contact episode (a maximal run of in_contact samples; runs separated
-//                  by less than contact_debounce_s are one episode) whose onset position,
-//                  the mean tip position over its first mark_window_s, lies within
-//                  mark_capture_radius (in the plane) of a target centre; it marks the
+//                  by less than contact_debounce_s are one episode) that presses: its
+//                  contact force reaches mark_press_force. Its position is the mean tip
+//                  position over mark_window_s from the first such sample; within
+//                  mark_capture_radius (in the plane) of a target centre, it marks the
 //                  nearest such target. Every mark counts (a target pressed twice gives
-//                  two marks).
+//                  two marks); an episode that never presses is a touch, not a mark.
 //  target error    x_b = (p_mark - c) . e_b(s_c), c the target centre, s_c its closest
 //                  point on the path: the binormal component the paper analyses;
 //                  reported per mark (signed) and as mean |x_b|, median |x_b|, IQR of x_b
@@ -38,12 +39,14 @@ struct TrialSample {
   Eigen::Vector3d p_tip = Eigen::Vector3d::Zero();    // tool tip, base frame [m]
   Eigen::Vector3d f_h = Eigen::Vector3d::Zero();      // user force at the tip, base frame [N]
   bool in_contact = false;
+  double contact_force = 0;                           // normal force of the surface on the tip [N]
 };
 
 struct MetricsOptions {
   double mark_capture_radius = 0.01;  // onset within this of a target centre, in the plane [m]
   double mark_window_s = 0.1;         // onset position: mean over this first part of the contact [s]
   double contact_debounce_s = 0.02;   // contact breaks shorter than this do not end an episode [s]
+  double mark_press_force = 1.0;      // an episode marks once its contact force reaches this [N]
   void validate() const;              // throws std::invalid_argument naming the option
 };
 
@@ -82,6 +85,7 @@ struct TrialMetrics {
   Stats tracking_error;              // [m]
   std::vector<Mark> marks;
   std::size_t targets_marked = 0;    // distinct targets with at least one mark
+  std::size_t touches = 0;           // contact episodes that never pressed (not marks)
   Stats target_error_b_abs;          // |x_b| [m]
   Stats target_error_b;              // signed x_b [m]
   double force_n_mean_abs = 0;       // [N]

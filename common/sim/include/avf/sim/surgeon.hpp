@@ -118,7 +118,7 @@ struct MuscleParams {
   double rise_time_s = 0.08;          // first-order time constant of contraction [s]
   double relax_time_s = 0.15;         // ... and of relaxation [s]
   double clutch_lead_s = 0.7;         // contraction held before lifting (the EMG chain's delay) [s]
-  double relax_distance = 0.006;      // relax once the transit is this close to its target (in plane) [m]
+  double relax_distance = 0.006;      // relax once the tool is this close to the transit's target (in plane) [m]
 };
 
 struct SurgeonParams {
@@ -304,6 +304,7 @@ class SimulatedSurgeon {
   Eigen::Vector3d guidance_ = Eigen::Vector3d::Zero();  // felt fixture force, in plane, low-passed [N]
   Eigen::Vector2d calib_ = Eigen::Vector2d::Zero();     // misjudgement corrected by felt guidance (u, v) [m]
   double effort_ = 0;       // extra push while the tool lags along the curve [N]
+  bool hover_waiting_ = false;  // hovering, the intended point waits for the lagging tool
   Eigen::Vector3d base_prev_ = Eigen::Vector3d::Zero();
   double press_ = 0;        // normal force the hand currently means to press with [N]
   Eigen::Vector3d x_d_prev_ = Eigen::Vector3d::Zero();
