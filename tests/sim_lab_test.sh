@@ -2,8 +2,9 @@
 # The main job end to end (issue 7): deploy/run-sim-lab.sh with every real process in
 # lockstep simulation, one simulated subject through Tasks 1-3, free then VF. Checks the
 # session database it leaves:
-#  - six completed trials; robot_state, fixture_command and fixture_state without a
-#    missing sample; every metric finite;
+#  - six completed trials; the control topics, the hand wrench, the muscle drive, the
+#    EMG chain's frames and activations and the pedal without a missing sample; every
+#    metric finite;
 #  - the fixture reduces, against free motion with the same seed, the tracking error in
 #    Tasks 1 and 3 and the binormal target error at the marks in Task 2, and every
 #    target is marked once (the in-process loop asserts the same over four seeds,
@@ -38,9 +39,11 @@ check(sorted((t[1], t[2]) for t in trials if t[3] == "completed") ==
 tid = {(t[1], t[2]): t[0] for t in trials}
 for t in trials:
     topics = json.loads(t[4] or "{}").get("topics", {})
-    for table in ("robot_state", "fixture_command", "fixture_state"):
+    for table, least in (("robot_state", 1000), ("fixture_command", 1000), ("fixture_state", 1000),
+                         ("hand_wrench", 1000), ("muscle_drive", 100), ("emg_frame", 100), ("activation", 100),
+                         ("pedal", 50)):
         s = topics.get(table, {})
-        check(s.get("rows", 0) > 1000 and s.get("missing", -1) == 0,
+        check(s.get("rows", 0) > least and s.get("missing", -1) == 0,
               f"trial {t[0]} {table}: {s.get('rows')} rows, {s.get('missing')} missing")
 for t in trials:
     r = con.execute("SELECT MIN(pose_resets), MAX(pose_resets) FROM robot_state WHERE trial = ?", (t[0],)).fetchone()

@@ -159,7 +159,11 @@ void run(ServiceContext& ctx, Params& p) {
   // for the same tick); the main loop only fills in while no RobotState arrives.
   msg::Pedal pedal;
   pedal.source("sim-operator");
-  std::atomic<std::uint64_t> pedal_seq{0};
+  // Two threads write the pedal (the RobotState listener, the keep-alive below): its seq
+  // is taken and written under one lock, or a reader sees the numbers out of order and
+  // counts a sample as lost that only came late.
+  std::mutex pedal_mutex;
+  std::uint64_t pedal_seq = 0;
   std::atomic<std::int64_t> last_pedal_ns{0};  // monotonic, of the last pedal written
   bool pedal_out = false;
   std::int64_t next_pedal_sim_ns = 0;
@@ -223,10 +227,13 @@ void run(ServiceContext& ctx, Params& p) {
       pedal_out = out.pedal;
       next_pedal_sim_ns = s.stamp_ns() + pedal_period_ns;
       pedal.stamp_ns(s.stamp_ns());
-      pedal.seq(pedal_seq.fetch_add(1));
       pedal.pressed(out.pedal);
       pedal_pressed.store(out.pedal);
-      pedal_writer.write(pedal);
+      {
+        std::lock_guard lock(pedal_mutex);
+        pedal.seq(pedal_seq++);
+        pedal_writer.write(pedal);
+      }
       last_pedal_ns.store(monotonic_ns());
     }
     wrench.stamp_ns(s.stamp_ns());
@@ -328,8 +335,9 @@ void run(ServiceContext& ctx, Params& p) {
     if (now - last_pedal_ns.load() >= pedal_period_ns) {  // no RobotState: keep the pedal alive
       last_pedal_ns.store(now);
       idle_pedal.stamp_ns(wall_clock_ns());
-      idle_pedal.seq(pedal_seq.fetch_add(1));
       idle_pedal.pressed(pedal_pressed.load());
+      std::lock_guard lock(pedal_mutex);
+      idle_pedal.seq(pedal_seq++);
       pedal_writer.write(idle_pedal);
     }
     if (reset_wanted.exchange(false)) {
