@@ -14,6 +14,7 @@ endif()
 
 option(AVF_WERROR "Treat warnings as errors in the project's own code (CI)" OFF)
 option(AVF_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(AVF_SANITIZE_THREAD "Build with the thread sanitizer (deploy/run-tests.sh: the hand-offs and the logger's queue)" OFF)
 option(AVF_BUILD_TESTS "Build the test suite" ON)
 option(AVF_BUILD_BENCHMARKS "Build the benchmarks" ON)
 
@@ -35,6 +36,10 @@ endif()
 if(AVF_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(AVF_SANITIZE_THREAD)
+  add_compile_options(-fsanitize=thread)
+  add_link_options(-fsanitize=thread)
 endif()
 
 find_package(fastcdr REQUIRED)

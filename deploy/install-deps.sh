@@ -10,6 +10,8 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   # math, robot model, logging, configuration
   libeigen3-dev liborocos-kdl-dev liburdfdom-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
+  # vfctl's command line (CLI11, header-only)
+  libcli11-dev
   # systemd notification (watchdog) and unit verification
   libsystemd-dev systemd
   # tests and benchmarks

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite: installs the dependencies, builds with warnings as errors, runs
-# every test with ctest -j2, checks `cmake --install`, and runs the unit tests again
-# under the address and undefined-behaviour sanitizers.
+# every test with ctest -j2, checks `cmake --install`, runs the unit tests again under
+# the address and undefined-behaviour sanitizers, and the tests of the code where threads
+# meet (the real-time hand-offs, the logger's queue and writer) under the thread sanitizer.
 #
 # usage: deploy/run-tests.sh [--no-sanitize]
 set -euo pipefail
@@ -33,13 +34,28 @@ if [ $sanitize -eq 1 ]; then
   asan=$root/build-asan
   # The gtest executables of the libraries; the allocation-counting tests replace
   # operator new and are left to the plain build.
-  unit_targets="avf_unit_tests avf_fixture_tests avf_path_server_tests avf_emg_tests avf_robot_tests avf_logger_tests"
+  unit_targets="avf_core_tests avf_dds_tests avf_path_tests avf_fixture_tests avf_emg_tests avf_robot_tests avf_logger_tests"
   cmake -S "$root" -B "$asan" -DAVF_SANITIZE=ON -DAVF_WERROR=ON -DAVF_BUILD_BENCHMARKS=OFF > "$asan.configure.log"
   # shellcheck disable=SC2086
   cmake --build "$asan" -j"$(nproc)" --target $unit_targets
   for t in $unit_targets; do
     echo "-- $t"
     (cd "$asan" && "./bin/$t" --gtest_brief=1)
+  done
+
+  echo "== hand-offs and the logger's queue under the thread sanitizer"
+  tsan=$root/build-tsan
+  # Mailbox and Latest (avf_core_tests: a writer and a reader racing on purpose), the
+  # fixture-controller's path hand-off and telemetry queue (avf_fixture_tests), the
+  # record queue and the batch writer thread (avf_logger_tests). Only these targets, so
+  # the stage stays quick; a data race report fails it (halt_on_error).
+  tsan_targets="avf_core_tests avf_fixture_tests avf_logger_tests"
+  cmake -S "$root" -B "$tsan" -DAVF_SANITIZE_THREAD=ON -DAVF_WERROR=ON -DAVF_BUILD_BENCHMARKS=OFF > "$tsan.configure.log"
+  # shellcheck disable=SC2086
+  cmake --build "$tsan" -j"$(nproc)" --target $tsan_targets
+  for t in $tsan_targets; do
+    echo "-- $t (thread sanitizer)"
+    (cd "$tsan" && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" "./bin/$t" --gtest_brief=1)
   done
 fi
 echo "run-tests: all passed"

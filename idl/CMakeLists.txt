@@ -40,5 +40,5 @@ set_target_properties(avf_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 install(FILES ${_idl_sources} DESTINATION ${CMAKE_INSTALL_DATADIR}/avf/idl)
 
-# For external tools (tests/external) that compile the same IDL with another vendor.
+# For external tools (tests/wiring/external) that compile the same IDL with another vendor.
 set(AVF_IDL_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "IDL source directory")

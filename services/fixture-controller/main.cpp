@@ -1,41 +1,28 @@
-// fixture-controller: the shell around avf::fixture::VirtualFixture.
-//
-// Every RobotState is answered, in the middleware's listener thread, with a
-// FixtureCommand carrying the same seq, and a FixtureState for telemetry. The path,
-// the activation and live parameters arrive on other threads and are handed to the
-// control callback through try-lock boxes (avf/latest.hpp); nothing in the callback
-// allocates, blocks or logs. Zero force while there is no path, no valid state, the
-// operator enable is released, the fixture is switched off, or the clutch is open.
-#include <deque>
+// fixture-controller: the shell around avf::fixture::VirtualFixture. Threads (docs/fixture.md):
+//   RobotState listener   converts the sample and puts it in a Mailbox, nothing else;
+//   fc-control            woken by it (SCHED_FIFO at fixture.realtime.fifo_priority if > 0):
+//                         takes the newest path, activation and parameters through
+//                         non-blocking hand-offs, runs the law, writes the FixtureCommand
+//                         with the state's seq and queues the telemetry (dropped and
+//                         counted when full); never allocates, locks, logs, throws or frees;
+//   fc-telemetry          normal priority: writes FixtureState, frees released paths;
+//   other listeners       build paths and check live parameters, then hand them over.
+#include <pthread.h>
 
+#include <thread>
+
+#include "avf/core/latest.hpp"
+#include "avf/core/mailbox.hpp"
 #include "avf/dds/fixture_msg.hpp"
 #include "avf/dds/path_msg.hpp"
-#include "avf/latest.hpp"
-#include "avf/service.hpp"
+#include "avf/dds/service.hpp"
+#include "avf/dds/session_msg.hpp"
+#include "avf/fixture/controller_params.hpp"
+#include "avf/fixture/path_handoff.hpp"
+#include "avf/fixture/telemetry_queue.hpp"
 
 namespace avf {
 namespace {
-
-struct Params {
-  fixture::FixtureParams fixture;
-  bool enabled_at_start = true;
-  bool require_robot_enable = true;
-  double activation_timeout_s = 0.25;
-
-  void declare(config::Section& top) {
-    top.section("fixture", "fixture-controller", [this](config::Section& s) {
-      fixture.declare(s);
-      s.boolean("enabled_at_start", enabled_at_start,
-                "render the fixture from the start (vfctl switches it for free/vf trials)");
-      s.boolean("require_robot_enable", require_robot_enable,
-                "render only while the robot state reports the operator enable (pedal)");
-      s.number("activation_timeout_s", activation_timeout_s, {.min = 0.0, .max = 10.0, .min_exclusive = true},
-               "s", "an activation older than this counts as stale: clutch closed, gamma 0");
-      const auto issues = fixture.validate();
-      for (const auto& i : issues) s.require(false, i.key, i.reason);
-    });
-  }
-};
 
 struct ActivationBox {
   double gamma = 0;
@@ -43,117 +30,123 @@ struct ActivationBox {
   std::int64_t received_ns = 0;  // monotonic
 };
 
-std::array<double, 3> arr(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-Eigen::Vector3d vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+// 0.5 s of telemetry at 1 kHz (0.13 s in a 4x lockstep run) before a sample is dropped.
+using TelemetryQueue = fixture::TelemetryQueue<dds::FixtureTelemetry, 512>;
 
-void run(ServiceContext& ctx, Params& p) {
+void run(ServiceContext& ctx, fixture::ControllerParams& p) {
   dds::Writer<msg::FixtureCommand> command_writer(ctx.participant());
   dds::Writer<msg::FixtureState> state_writer(ctx.participant());
   dds::Writer<msg::FixtureParameters> parameter_writer(ctx.participant());
   dds::Writer<msg::CommandReply> reply_writer(ctx.participant());
   auto& answered = ctx.counter("commands_sent");
+  auto& states_skipped = ctx.counter("states_skipped");
+  auto& telemetry_dropped = ctx.counter("telemetry_dropped");
   auto& paths_applied = ctx.counter("paths_applied");
   auto& paths_rejected = ctx.counter("paths_rejected");
   auto& params_rejected = ctx.counter("parameters_rejected");
   auto& inputs_rejected = ctx.counter("states_rejected");
 
   fixture::VirtualFixture vf;
-  vf.configure(p.fixture);
+  vf.configure(p.fixture);  // bounds already checked with the file
 
-  // Paths are built (allocating) in the path listener; the control callback only swaps
-  // a pointer. Old paths stay alive here so none is freed inside the control callback.
-  struct PathBox {
-    const path::Path* path = nullptr;
-    eprosima::fastrtps::fixed_string<64> id;  // fixed: copying it never allocates
-    std::uint32_t version = 0;
-  };
-  std::deque<std::shared_ptr<const path::Path>> keep_alive;
-  Latest<PathBox> path_box;
+  Mailbox<dds::RobotStateSample> robot_states;
+  fixture::PathHandoff paths;
   Latest<ActivationBox> activation_box;
   Latest<fixture::FixtureParams> params_box;
+  auto telemetry = std::make_unique<TelemetryQueue>();
   std::atomic<bool> fixture_on{p.enabled_at_start};
   std::uint32_t applied_revision = 1;
   msg::FixtureParameters params_msg;
   dds::params_to_msg(p.fixture, applied_revision, params_msg);
   parameter_writer.write(params_msg);  // latched: shows every reader what is in force
-
-  // Control-callback state (touched only by the RobotState listener).
-  PathBox current_path;
-  std::uint64_t path_seen = 0, activation_seen = 0, params_seen = 0;
-  ActivationBox activation;
-  fixture::FixtureInput in;
-  fixture::FixtureOutput out;
-  msg::FixtureCommand command;
-  msg::FixtureState telemetry;
   const auto activation_timeout_ns = static_cast<std::int64_t>(p.activation_timeout_s * 1e9);
 
-  dds::Reader<msg::RobotState> state_reader(
-      ctx.participant(), [&](const msg::RobotState& s, const auto&) {
-        if (path_box.try_take(current_path, path_seen)) vf.set_path(current_path.path);
-        activation_box.try_take(activation, activation_seen);
-        fixture::FixtureParams next;
-        if (params_box.try_take(next, params_seen)) vf.configure(next);  // validated upstream
-        const bool fresh = monotonic_ns() - activation.received_ns < activation_timeout_ns;
-        in.stamp_ns = s.stamp_ns();
-        in.x = vec(s.tip_position());
-        in.x_dot = vec(s.tip_velocity());
-        in.f_h = vec(s.f_h());
-        in.gamma = fresh ? activation.gamma : 0.0;
-        in.clutch_open = fresh && activation.clutch_open;
-        in.enabled = fixture_on.load(std::memory_order_relaxed) &&
-                     (!p.require_robot_enable || s.enabled());
-        vf.update(in, out);
-        if (out.input_rejected) inputs_rejected.fetch_add(1, std::memory_order_relaxed);
+  std::jthread control([&](std::stop_token stop) {
+    pthread_setname_np(pthread_self(), "fc-control");
+    const auto rt = apply_realtime(p.realtime());
+    for (const auto& a : rt.applied) ctx.log().info("control thread real-time: {}", a);
+    for (const auto& f : rt.failed) ctx.log().warn("control thread real-time: {}", f);
+    // From here on: no allocation, no blocking lock, no logging, no exception, no free.
+    fixture::PathHandoff::Entry path;
+    ActivationBox activation;
+    fixture::FixtureParams next;
+    fixture::FixtureInput in;
+    dds::RobotStateSample state;
+    dds::FixtureTelemetry tick;
+    msg::FixtureCommand command;
+    std::uint64_t activation_seen = 0, params_seen = 0, last_handoff = 0;
+    std::uint32_t events = robot_states.events();
+    while (!stop.stop_requested()) {
+      if (!robot_states.wait_change(events, monotonic_ns() + 100'000'000)) continue;
+      events = robot_states.events();
+      if (!robot_states.read(state) || state.handoff == last_handoff) continue;
+      // A state overwritten before this thread took it was not answered: counted.
+      if (state.handoff > last_handoff + 1) {
+        states_skipped.fetch_add(static_cast<std::int64_t>(state.handoff - last_handoff - 1));
+      }
+      last_handoff = state.handoff;
+      if (paths.try_take(path)) vf.set_path(path.path.get());
+      activation_box.try_take(activation, activation_seen);
+      if (params_box.try_take(next, params_seen) && !vf.try_configure(next)) params_rejected.fetch_add(1);
+      const bool fresh = monotonic_ns() - activation.received_ns < activation_timeout_ns;
+      dds::to_input(state, fresh ? activation.gamma : 0.0, fresh && activation.clutch_open,
+                    fixture_on.load(std::memory_order_relaxed) && (!p.require_robot_enable || state.enabled), in);
+      vf.update(in, tick.out);
+      if (tick.out.input_rejected) inputs_rejected.fetch_add(1, std::memory_order_relaxed);
+      dds::to_msg(tick.out, state.stamp_ns, state.seq, path.label.version, command);
+      command_writer.write(command);
+      answered.fetch_add(1, std::memory_order_relaxed);
+      tick.stamp_ns = state.stamp_ns;
+      tick.seq = state.seq;
+      tick.path = path.label;
+      tick.gamma = in.gamma;
+      if (!telemetry->try_push(tick)) telemetry_dropped.fetch_add(1, std::memory_order_relaxed);
+    }
+  });
 
-        command.stamp_ns(s.stamp_ns());
-        command.seq(s.seq());
-        command.f_ve(arr(out.f_ve));
-        command.engaged(out.engaged);
-        command.path_version(current_path.version);
-        command_writer.write(command);
-        answered.fetch_add(1, std::memory_order_relaxed);
+  std::jthread telemetry_writer([&](std::stop_token stop) {
+    pthread_setname_np(pthread_self(), "fc-telemetry");
+    dds::FixtureTelemetry tick;
+    msg::FixtureState state;
+    auto drain = [&] {
+      while (telemetry->try_pop(tick)) {
+        dds::to_msg(tick, state);
+        state_writer.write(state);
+      }
+    };
+    while (!stop.stop_requested()) {
+      drain();
+      paths.collect();  // paths the control thread let go of are freed here
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    drain();
+  });
 
-        telemetry.stamp_ns(s.stamp_ns());
-        telemetry.seq(s.seq());
-        telemetry.path_id(current_path.id);  // fixed_string: copies, no allocation
-        telemetry.path_version(current_path.version);
-        telemetry.clutch(static_cast<msg::ClutchMode>(out.state));
-        telemetry.s(out.s);
-        telemetry.s_dot(out.s_dot);
-        telemetry.x_d(arr(out.frame.position));
-        telemetry.e_t(arr(out.frame.e_t));
-        telemetry.e_n(arr(out.frame.e_n));
-        telemetry.e_b(arr(out.frame.e_b));
-        telemetry.deviation(arr(out.deviation));
-        telemetry.deviation_rate(arr(out.deviation_rate));
-        telemetry.delta_n(out.delta_n);
-        telemetry.delta_b(out.delta_b);
-        telemetry.gamma(in.gamma);
-        telemetry.f_ve(arr(out.f_ve));
-        telemetry.f_ve_tnb(arr(out.f_ve_tnb));
-        telemetry.f_h_tnb(arr(out.f_h_tnb));
-        state_writer.write(telemetry);
-      });
+  std::uint64_t handoffs = 0;  // touched by the RobotState listener only
+  dds::RobotStateSample sample;
+  dds::Reader<msg::RobotState> state_reader(ctx.participant(), [&](const msg::RobotState& m, const auto&) {
+    dds::from_msg(m, sample);
+    sample.handoff = ++handoffs;
+    robot_states.put(sample);
+  });
 
-  std::mutex path_mutex;  // guards keep_alive and the status text
+  std::mutex status_mutex;
   std::string status = "no path: rendering no force";
   dds::Reader<msg::Path> path_reader(ctx.participant(), [&](const msg::Path& m, const auto&) {
     if (m.version() == 0 || m.samples().empty()) {  // "no active path"
-      path_box.put({nullptr, "", 0});
-      std::lock_guard lock(path_mutex);
+      paths.publish(nullptr, "", 0);
+      std::lock_guard lock(status_mutex);
       status = "no path: rendering no force";
       return;
     }
     try {
       auto built = std::make_shared<const path::Path>(dds::path_from_msg(m));
-      PathBox box{built.get(), m.path_id().to_string(), m.version()};
-      std::lock_guard lock(path_mutex);
-      keep_alive.push_back(built);
-      while (keep_alive.size() > 4) keep_alive.pop_front();  // the control side holds at most the newest
-      path_box.put(box);
+      const double length = built->length();
+      paths.publish(std::move(built), m.path_id().to_string(), m.version());
       paths_applied.fetch_add(1);
-      status = "path " + box.id.to_string() + " v" + std::to_string(box.version) + ", " +
-               std::to_string(built->length()) + " m";
+      std::lock_guard lock(status_mutex);
+      status = "path " + m.path_id().to_string() + " v" + std::to_string(m.version()) + ", " +
+               std::to_string(length) + " m";
     } catch (const path::PathError& e) {
       paths_rejected.fetch_add(1);
       ctx.diagnostic(msg::DIAG_ERROR, "path_rejected",
@@ -170,19 +163,14 @@ void run(ServiceContext& ctx, Params& p) {
   dds::Reader<msg::FixtureParameters> parameter_reader(
       ctx.participant(), [&](const msg::FixtureParameters& m, const auto&) {
         std::lock_guard lock(params_mutex);
-        if (m.revision() <= applied_revision) return;  // our own echo or an old set
-        const auto next = dds::params_from_msg(m, live);
-        const auto issues = next.validate();
-        if (!issues.empty()) {
+        auto d = dds::decide_live_params(m, applied_revision, live);
+        if (d.action == dds::LiveParamsDecision::Action::kIgnore) return;
+        if (d.action == dds::LiveParamsDecision::Action::kRefuse) {
           params_rejected.fetch_add(1);
-          std::string why;
-          for (const auto& i : issues) why += " " + i.key + ": " + i.reason + ";";
-          ctx.diagnostic(msg::DIAG_ERROR, "parameters_rejected",
-                         "revision " + std::to_string(m.revision()) + " rejected, keeping " +
-                             std::to_string(applied_revision) + ":" + why);
+          ctx.diagnostic(msg::DIAG_ERROR, "parameters_rejected", d.reason);
           return;
         }
-        live = next;
+        live = d.params;
         applied_revision = m.revision();
         params_box.put(live);
         dds::params_to_msg(live, applied_revision, params_msg);
@@ -193,19 +181,14 @@ void run(ServiceContext& ctx, Params& p) {
       ctx.participant(), [&](const msg::SessionCommand& c, const auto&) {
         if (c.kind() != msg::COMMAND_FIXTURE_ENABLE) return;
         fixture_on.store(c.value() != 0.0);
-        msg::CommandReply r;
-        r.stamp_ns(wall_clock_ns());
-        r.command_id(c.command_id());
-        r.responder("fixture-controller");
-        r.ok(true);
-        r.message(c.value() != 0.0 ? "fixture on" : "fixture off");
-        reply_writer.write(r);
-        ctx.log().info("{}", r.message().to_string());
+        const char* text = c.value() != 0.0 ? "fixture on" : "fixture off";
+        reply_writer.write(dds::reply_to(c.command_id(), "fixture-controller", true, text));
+        ctx.log().info("{}", text);
       });
 
   ctx.ready(status);
   while (ctx.wait_for_stop(std::chrono::milliseconds(200))) {
-    std::lock_guard lock(path_mutex);
+    std::lock_guard lock(status_mutex);
     ctx.set_state(msg::PROCESS_RUNNING, (fixture_on ? "" : "fixture off; ") + status);
   }
 }
@@ -214,5 +197,5 @@ void run(ServiceContext& ctx, Params& p) {
 }  // namespace avf
 
 int main(int argc, char** argv) {
-  return avf::run_service<avf::Params>("fixture-controller", argc, argv, avf::run);
+  return avf::run_service<avf::fixture::ControllerParams>("fixture-controller", argc, argv, avf::run);
 }

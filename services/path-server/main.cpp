@@ -1,16 +1,12 @@
 // path-server: kinesthetic teaching, the path library on disk, and the latched active
-// path (paper Sec. II-A; issue 6). A thin shell around avf::path::{Recorder, Library,
-// Path::fit}: recording runs in the robot-state listener, fitting and file I/O in the
-// command listener (never in a control loop: no 1 kHz loop lives here).
-#include <unistd.h>
-
-#include <fstream>
-
+// path (paper Sec. II-A; issue 6). A thin shell around avf::path::PathServerCore
+// (common/path): recording runs in the robot-state listener, fitting and file I/O in the
+// command listener (never in a control loop: no 1 kHz loop lives here). The messages
+// are converted by avf/dds/path_msg.hpp.
 #include "avf/dds/path_msg.hpp"
-#include "avf/path/library.hpp"
-#include "avf/path/recorder.hpp"
-#include "avf/path/tasks.hpp"
-#include "avf/service.hpp"
+#include "avf/dds/service.hpp"
+#include "avf/dds/session_msg.hpp"
+#include "avf/path/path_server_core.hpp"
 
 namespace avf {
 namespace {
@@ -50,197 +46,73 @@ struct Params {
       });
     });
   }
+
+  path::PathServerOptions options() const {
+    return {library_dir, default_task, teach_with_pedal, fit, static_cast<std::size_t>(max_samples), max_lost_fraction};
+  }
 };
 
 class PathServer {
  public:
-  PathServer(ServiceContext& ctx, Params& p)
+  PathServer(ServiceContext& ctx, const Params& p)
       : ctx_(ctx),
-        p_(p),
-        library_(p.library_dir),
-        recorder_({static_cast<std::size_t>(p.max_samples), p.max_lost_fraction, 50}),
+        core_(p.options()),
         path_writer_(ctx.participant()),
         index_writer_(ctx.participant()),
         reply_writer_(ctx.participant()) {
-    for (const auto& b : library_.broken()) ctx_.diagnostic(msg::DIAG_WARN, "library_file_broken", b);
-    if (library_.active().id.empty() && !p_.default_task.empty()) add_default_task();
+    for (const auto& b : core_.broken()) ctx_.diagnostic(msg::DIAG_WARN, "library_file_broken", b);
+    if (const auto r = core_.add_default_task_if_idle()) {
+      if (r->ok) ctx_.log().info("{}", r->message);
+      else ctx_.diagnostic(msg::DIAG_ERROR, "default_task_failed", r->message);
+    }
     publish_active();
     publish_index();
   }
 
   void on_state(const msg::RobotState& s) {
-    std::lock_guard lock(mutex_);
-    if (!recorder_.recording()) return;
-    recorder_.add(s.seq(), static_cast<double>(s.stamp_ns()) * 1e-9,
-                  {s.tip_position()[0], s.tip_position()[1], s.tip_position()[2]},
-                  {s.tool_axis()[0], s.tool_axis()[1], s.tool_axis()[2]});
+    core_.add_state(s.seq(), static_cast<double>(s.stamp_ns()) * 1e-9,
+                    {s.tip_position()[0], s.tip_position()[1], s.tip_position()[2]},
+                    {s.tool_axis()[0], s.tool_axis()[1], s.tool_axis()[2]});
   }
 
   void on_pedal(const msg::Pedal& pedal) {
-    if (!p_.teach_with_pedal) return;
-    bool recording;
-    {
-      std::lock_guard lock(mutex_);
-      recording = recorder_.recording();
-    }
-    if (pedal.pressed() && !recording) start_recording("pedal demonstration");
-    if (!pedal.pressed() && recording) stop_recording();
+    const auto r = core_.on_pedal(pedal.pressed());
+    if (!r) return;
+    if (r->ok) ctx_.log().info("{}", r->message);
+    else ctx_.diagnostic(msg::DIAG_WARN, "path_pedal_refused", r->message);
   }
 
   void on_command(const msg::SessionCommand& c) {
-    std::string message;
-    bool ok = true;
-    try {
-      switch (c.kind()) {
-        case msg::COMMAND_PATH_RECORD_START:
-          message = start_recording(c.text().size() == 0 ? "demonstration" : c.text().to_string());
-          break;
-        case msg::COMMAND_PATH_RECORD_STOP: message = stop_recording(); break;
-        case msg::COMMAND_PATH_SELECT: message = select(c.text().to_string()); break;
-        case msg::COMMAND_PATH_DELETE: {
-          std::lock_guard lock(mutex_);
-          library_.remove(c.text().to_string());
-          message = "deleted " + c.text().to_string();
-          break;
-        }
-        case msg::COMMAND_PATH_IMPORT: message = import(c.text().to_string()); break;
-        default: return;  // not ours
-      }
-    } catch (const std::exception& e) {
-      ok = false;
-      message = e.what();
-      ctx_.diagnostic(msg::DIAG_WARN, "path_command_refused", message);
-    }
+    const auto command = dds::library_command_from_msg(c);
+    if (!command) return;  // not ours
+    const auto r = core_.handle(*command);
+    if (!r.ok) ctx_.diagnostic(msg::DIAG_WARN, "path_command_refused", r.message);
+    if (r.active_changed) publish_active();
     publish_index();
-    msg::CommandReply r;
-    r.stamp_ns(wall_clock_ns());
-    r.command_id(c.command_id());
-    r.responder("path-server");
-    r.ok(ok);
-    r.message(message.substr(0, 511));
-    reply_writer_.write(r);
-    if (ok) ctx_.log().info("{}", message);
+    reply_writer_.write(dds::reply_to(c.command_id(), "path-server", r.ok, r.message));
+    if (r.ok) ctx_.log().info("{}", r.message);
   }
 
-  std::string status() {
-    std::lock_guard lock(mutex_);
-    if (recorder_.recording()) return "recording '" + recorder_.name() + "', " + std::to_string(recorder_.size()) + " samples";
-    const auto a = library_.active();
-    return a.id.empty() ? "no active path" : "active " + a.id + " v" + std::to_string(a.version);
-  }
+  std::string status() const { return core_.status(); }
 
  private:
-  std::string start_recording(const std::string& name) {
-    std::lock_guard lock(mutex_);
-    if (recorder_.recording()) throw path::PathError("already recording '" + recorder_.name() + "'");
-    recorder_.start(name);
-    return "recording '" + name + "'";
-  }
-
-  std::string stop_recording() {
-    path::Recorder::Result r;
-    {
-      std::lock_guard lock(mutex_);
-      if (!recorder_.recording()) throw path::PathError("not recording");
-      r = recorder_.stop();  // throws with the reason (gaps, nothing recorded, too long)
-    }
-    const auto fitted = path::Path::fit(r.demonstration, p_.fit);  // throws with the reason
-    const nlohmann::json fit{{"resample_step", p_.fit.resample_step},
-                             {"smoothing_length", p_.fit.smoothing_length},
-                             {"table_step", p_.fit.table_step},
-                             {"lost_states", r.lost}};
-    std::lock_guard lock(mutex_);
-    const auto id = library_.add(fitted, r.name, &r.demonstration, fit);
-    return "recorded " + id + ": " + std::to_string(r.demonstration.size()) + " samples, " +
-           std::to_string(fitted.length()) + " m (select it with vfctl path select " + id + ")";
-  }
-
-  std::string select(const std::string& id) {
-    {
-      std::lock_guard lock(mutex_);
-      if (!id.empty()) library_.load(id);  // refuses a missing or unreadable path first
-      library_.select(id);
-    }
-    publish_active();
-    return id.empty() ? "no active path" : "selected " + id + " v" + std::to_string(library_.active().version);
-  }
-
-  std::string import(const std::string& text) {
-    const auto tmp = std::filesystem::temp_directory_path() / ("avf-import-" + std::to_string(::getpid()) + ".json");
-    {
-      std::ofstream out(tmp);
-      out << text;
-    }
-    std::string id;
-    try {
-      std::lock_guard lock(mutex_);
-      id = library_.import_file(tmp);
-    } catch (...) {
-      std::filesystem::remove(tmp);
-      throw;
-    }
-    std::filesystem::remove(tmp);
-    return "imported " + id;
-  }
-
-  void add_default_task() {
-    try {
-      const auto task = path::load_task(p_.default_task);
-      const auto id = library_.add(task.path, task.curve_name, &task.demonstration,
-                                   {{"task_file", p_.default_task.string()}});
-      library_.select(id);
-      ctx_.log().info("no active path: added and selected {} from {}", id, p_.default_task.string());
-    } catch (const std::exception& e) {
-      ctx_.diagnostic(msg::DIAG_ERROR, "default_task_failed", e.what());
-    }
-  }
-
   void publish_active() {
-    std::lock_guard lock(mutex_);
-    const auto a = library_.active();
     msg::Path m;
-    m.stamp_ns(wall_clock_ns());
-    m.version(a.version);
-    if (!a.id.empty()) {
-      try {
-        const auto p = library_.load(a.id);
-        dds::path_to_msg(p, m);
-        m.path_id(a.id);
-        m.name(library_.record(a.id).name.substr(0, 127));
-      } catch (const std::exception& e) {
-        ctx_.diagnostic(msg::DIAG_ERROR, "active_path_unreadable", e.what());
-        m = msg::Path();
-        m.version(a.version);
-      }
+    std::string error;
+    if (!dds::active_path_to_msg(core_.active(), m, error)) {
+      ctx_.diagnostic(msg::DIAG_ERROR, "active_path_unreadable", error);
     }
     path_writer_.write(m);
   }
 
   void publish_index() {
-    std::lock_guard lock(mutex_);
     msg::PathLibraryIndex idx;
-    idx.stamp_ns(wall_clock_ns());
-    idx.active_id(library_.active().id);
-    idx.active_version(library_.active().version);
-    idx.recording(recorder_.recording());
-    for (const auto& r : library_.list()) {
-      if (idx.entries().size() >= 256) break;
-      msg::PathEntry e;
-      e.path_id(r.id);
-      e.name(r.name.substr(0, 127));
-      e.created(r.created);
-      e.length(r.length);
-      e.has_demonstration(r.has_demonstration);
-      idx.entries().push_back(e);
-    }
+    dds::index_to_msg(core_.index(), idx);
     index_writer_.write(idx);
   }
 
   ServiceContext& ctx_;
-  Params& p_;
-  std::mutex mutex_;
-  path::Library library_;
-  path::Recorder recorder_;
+  path::PathServerCore core_;
   dds::Writer<msg::Path> path_writer_;
   dds::Writer<msg::PathLibraryIndex> index_writer_;
   dds::Writer<msg::CommandReply> reply_writer_;

@@ -1,11 +1,12 @@
-#include "export.hpp"
-
+// vfctl export: a session database of experiment-logger as CSV files, offline (no DDS).
+// Exit 0 on success, 1 for a missing or unreadable database, 2 for bad arguments.
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
 
 #include "avf/logger/csv_export.hpp"
+#include "console.hpp"
 
 #ifndef AVF_DEFAULT_SESSIONS_DIRS
 #define AVF_DEFAULT_SESSIONS_DIRS ""
@@ -15,22 +16,17 @@ namespace avf::vfctl {
 
 namespace fs = std::filesystem;
 
-int export_session(const std::vector<std::string>& args) {
+namespace {
+
+struct ExportOptions {
   std::string session;
   fs::path out_dir, sessions_dir;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--csv" && i + 1 < args.size()) out_dir = args[++i];
-    else if (args[i] == "--sessions-dir" && i + 1 < args.size()) sessions_dir = args[++i];
-    else if (session.empty() && !args[i].starts_with("--")) session = args[i];
-    else {
-      std::cerr << "vfctl export: unexpected argument '" << args[i] << "'\n";
-      return 2;
-    }
-  }
-  if (session.empty() || out_dir.empty()) {
-    std::cerr << "vfctl export: usage: export SESSION --csv DIR [--sessions-dir DIR]\n";
-    return 2;
-  }
+};
+
+int export_session(const ExportOptions& o) {
+  const auto& session = o.session;
+  const auto& sessions_dir = o.sessions_dir;
+  const auto& out_dir = o.out_dir;
   // SESSION: a database file, else an id in the sessions directory.
   fs::path database = session;
   std::vector<fs::path> tried;
@@ -55,7 +51,7 @@ int export_session(const std::vector<std::string>& args) {
       std::cerr << "vfctl export: no session database '" << session << "' (looked for";
       for (const auto& t : tried) std::cerr << " " << t.string();
       std::cerr << ")\n";
-      return 1;
+      return kExitFailure;
     }
   }
   try {
@@ -67,11 +63,24 @@ int export_session(const std::vector<std::string>& args) {
     }
     std::cout << "exported " << database.string() << ": " << counts.size() << " tables, " << total
               << " rows to " << out_dir.string() << "\n";
-    return 0;
+    return kExitOk;
   } catch (const avf::logger::ExportError& e) {
     std::cerr << "vfctl export: " << e.what() << "\n";
-    return 1;
+    return kExitFailure;
   }
+}
+
+}  // namespace
+
+void add_export(CLI::App& app, Command& chosen) {
+  auto o = std::make_shared<ExportOptions>();
+  auto* sub = app.add_subcommand("export", "Writes a session database as CSV files (one per table), offline");
+  sub->footer("SESSION is a database file or a session id looked up in --sessions-dir, else\n"
+              "AVF_SESSIONS_DIR, else var/sessions.");
+  sub->add_option("SESSION", o->session, "database file or session id")->required();
+  sub->add_option("--csv", o->out_dir, "output directory")->required()->type_name("DIR");
+  sub->add_option("--sessions-dir", o->sessions_dir, "where session ids are looked up")->type_name("DIR");
+  on_chosen(sub, chosen, o, [](Console&, const ExportOptions& opts) { return export_session(opts); });
 }
 
 }  // namespace avf::vfctl

@@ -1,19 +1,22 @@
 # Unit tests of common/emg (avf_emg): one file per unit.
 add_executable(avf_emg_tests
   test_emg_processor.cpp
+  test_clutch_decision.cpp
   test_calibration.cpp
   test_emg_recording.cpp
   test_emg_real_data.cpp
   test_emg_sources.cpp
   test_bgapi.cpp
-  test_myo_link.cpp)
+  test_myo_link.cpp
+  test_emg_bridge.cpp
+  test_calibration_session.cpp)
 target_link_libraries(avf_emg_tests PRIVATE avf_emg GTest::gtest_main avf_warnings)
 target_compile_definitions(avf_emg_tests PRIVATE
   AVF_EMG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(avf_emg_tests PROPERTIES LABELS unit)
 
 # update() of the processor and the sources allocate nothing: replaces operator new and
-# malloc, so it is an executable of its own (as tests/test_path_alloc.cpp).
+# malloc, so it is an executable of its own (as tests/path/test_path_alloc.cpp).
 add_executable(avf_emg_alloc_tests test_emg_alloc.cpp)
 target_link_libraries(avf_emg_alloc_tests PRIVATE avf_emg GTest::gtest_main avf_warnings)
 gtest_discover_tests(avf_emg_alloc_tests PROPERTIES LABELS unit)
@@ -28,14 +31,10 @@ target_link_libraries(avf_emg_serial_tests PRIVATE avf_bled112_emulator avf_emg 
 target_compile_definitions(avf_emg_serial_tests PRIVATE AVF_EMG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(avf_emg_serial_tests PROPERTIES LABELS unit TIMEOUT 120)
 
-# The emulator as a program, for avf-myo-bridge as a process (myo_bridge_pty_test.sh).
+# The emulator as a program, for avf-myo-bridge as a process (tests/wiring/myo_bridge_pty_test.sh).
 add_executable(avf_bled112_emulator_main bled112_emulator_main.cpp)
 set_target_properties(avf_bled112_emulator_main PROPERTIES OUTPUT_NAME avf-bled112-emulator)
 target_link_libraries(avf_bled112_emulator_main PRIVATE avf_bled112_emulator avf_emg avf_warnings)
-add_test(NAME myo_bridge_over_pty_dds
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/myo_bridge_pty_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
-          ${PROJECT_SOURCE_DIR}/configs/qos/avf_qos.xml ${CMAKE_CURRENT_SOURCE_DIR}/data/libemg_emg_data_myo.csv)
-set_tests_properties(myo_bridge_over_pty_dds PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=143")
 
 # Latency benchmark through the real processes (prints figures; docs/emg.md, "Latency").
 if(AVF_BUILD_BENCHMARKS)

@@ -1,5 +1,5 @@
 // avf-bled112-emulator: the emulated BLED112 + Myo (bled112_emulator.hpp) as a program,
-// for avf-myo-bridge as a process (tests/emg/myo_bridge_pty_test.sh) and for trying the
+// for avf-myo-bridge as a process (tests/wiring/myo_bridge_pty_test.sh) and for trying the
 // bridge without hardware (docs/emg.md).
 //   avf-bled112-emulator --link PATH --recording FILE [--no-loop] [--drop P,P,...]
 //                        [--disconnect-at P,...] [--battery N] [--report FILE]

@@ -5,7 +5,7 @@
 // its own.
 #include <gtest/gtest.h>
 
-#include "../alloc_counter.hpp"
+#include "../support/alloc_counter.hpp"
 #include "avf/emg/emg_processor.hpp"
 #include "avf/emg/emg_source.hpp"
 #include "avf/emg/myo_link.hpp"

@@ -6,7 +6,7 @@
 
 #include <cstdio>
 
-#include "avf/csv.hpp"
+#include "avf/core/csv.hpp"
 #include "avf/emg/offline.hpp"
 
 namespace avf::emg {

@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "avf/csv.hpp"
+#include "avf/core/csv.hpp"
 #include "avf/emg/offline.hpp"
 #include "emg_test_util.hpp"
 

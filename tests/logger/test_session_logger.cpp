@@ -206,7 +206,7 @@ TEST(SessionLogger, ResumesTheOpenSessionAndTrialAfterARestart) {
     log.flush();
     db = log.status().database;
     EXPECT_TRUE(std::filesystem::exists(log.state_file()));
-  }  // the process goes away with the session open (tests/logger/logger_sigkill_test.sh kills it for real)
+  }  // the process goes away with the session open (tests/wiring/logger_sigkill_test.sh kills it for real)
   SessionLogger log(options(d), test_tables());
   EXPECT_NE(log.resume_note().find("resumed session resume"), std::string::npos) << log.resume_note();
   const auto st = log.status();

@@ -1,7 +1,5 @@
-# Tests of common/robot (avf_robot): model, controller, force observer, safety, simulation.
-find_package(GTest REQUIRED)
-include(GoogleTest)
-
+# Tests of common/robot (avf_robot): model, controller, null-space projector, force observer,
+# safety, simulation, the driver tick and robot-driver's input rules.
 add_executable(avf_robot_tests
   test_urdf_chain.cpp
   test_robot_model.cpp
@@ -9,7 +7,13 @@ add_executable(avf_robot_tests
   test_force_estimator.cpp
   test_safety_stage.cpp
   test_sim_plant.cpp
-  test_driver.cpp)
+  test_driver.cpp
+  test_null_space.cpp
+  test_tick_inputs.cpp
+  test_pedal_gate.cpp
+  test_hand_wrench_hold.cpp
+  test_sim_reset_request.cpp
+  test_mode_signal.cpp)
 target_link_libraries(avf_robot_tests PRIVATE avf_robot GTest::gtest_main avf_warnings)
 target_compile_definitions(avf_robot_tests PRIVATE
   AVF_ROBOT_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -31,11 +35,3 @@ target_link_libraries(bench_robot PRIVATE avf_robot benchmark::benchmark avf_war
 target_compile_definitions(bench_robot PRIVATE
   AVF_ROBOT_URDF="${PROJECT_SOURCE_DIR}/configs/robot/miro_like.urdf")
 
-# robot-driver through real processes: lockstep = real time, watchdog, rejected commands.
-add_executable(driver_responder driver_responder.cpp)
-target_link_libraries(driver_responder PRIVATE avf_dds avf_warnings)
-add_test(NAME robot_driver_clock_and_watchdog
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robot_driver_clock_test.sh $<TARGET_FILE:avf-robot-driver>
-          $<TARGET_FILE:driver_responder> $<TARGET_FILE:avf-vfctl> ${PROJECT_SOURCE_DIR})
-set_tests_properties(robot_driver_clock_and_watchdog PROPERTIES LABELS wiring TIMEOUT 240
-  ENVIRONMENT "AVF_DOMAIN_ID=150")

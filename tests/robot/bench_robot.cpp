@@ -81,7 +81,7 @@ void BM_ControllerCycle(benchmark::State& state) {
     e.update(k, k.g, 0.001, est);
     const Eigen::Vector3d f = s.limit_force(Eigen::Vector3d(1, 2, -3), true, 0.001, flags);
     c.update(k, ControllerInput{f}, out);
-    s.limit_torque(out.tau, out.tau_g, q, qd, tau, flags);
+    s.limit_torque(out.tau, out.tau_g, q, qd, 0.001, tau, flags);
     benchmark::DoNotOptimize(tau.data());
   }
 }

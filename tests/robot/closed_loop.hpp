@@ -58,7 +58,7 @@ struct ClosedLoop {
     flags = 0;
     const Eigen::Vector3d f_ve = safety.limit_force(f_ve_command, enable, dt, flags);
     controller.update(k, ControllerInput{f_ve}, out);
-    safety.limit_torque(out.tau, out.tau_g, s.q, s.qd, tau, flags);
+    safety.limit_torque(out.tau, out.tau_g, s.q, s.qd, dt, tau, flags);
     plant.step(tau);
   }
 

@@ -3,7 +3,9 @@
 // the command stream and a backend wrapper; every written torque is checked finite.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "avf/robot/driver.hpp"
@@ -26,11 +28,15 @@ class RecordingBackend final : public Backend {
   bool read(BackendState& s) override { return fail_reads ? false : sim_.read(s); }
   bool write(const VectorJ& tau) override {
     if (!tau.allFinite()) ++non_finite_writes;
+    if (writes > 0) max_step = max_step.cwiseMax((tau - last_tau).cwiseAbs());
+    ++writes;
     last_tau = tau;
     return sim_.write(tau);
   }
   bool fail_reads = false;
   int non_finite_writes = 0;
+  int writes = 0;
+  VectorJ max_step = VectorJ::Zero();  // largest change of each joint torque between two writes
   VectorJ last_tau = VectorJ::Zero();
 
  private:
@@ -57,19 +63,19 @@ struct DriverTest : ::testing::Test {
     driver.configure(params, backend);
     ASSERT_EQ(driver.start(), "");
   }
-  FixtureInput command(const Eigen::Vector3d& f, bool engaged = true) const {
+  FixtureCommandInput command(const Eigen::Vector3d& f, bool engaged = true) const {
     return {.received = true, .seq = seq, .f_ve = f, .engaged = engaged};
   }
   // One tick; `cmd` null: no command arrived for this tick.
-  void tick(const FixtureInput* cmd, bool enable = true) {
+  void tick(const FixtureCommandInput* cmd, bool enable = true) {
     driver.sense(seq);
-    driver.act(cmd ? *cmd : FixtureInput{}, enable);
+    driver.act(cmd ? *cmd : FixtureCommandInput{}, enable);
     ++seq;
   }
   void ticks(int n, const Eigen::Vector3d* f, bool enable = true) {
     for (int i = 0; i < n; ++i) {
       if (f) {
-        const FixtureInput c = command(*f);
+        const FixtureCommandInput c = command(*f);
         tick(&c, enable);
       } else {
         tick(nullptr, enable);
@@ -93,8 +99,8 @@ TEST_F(DriverTest, FreshCommandsAreRenderedAfterTheRateLimit) {
   start();
   const Eigen::Vector3d f(3.0, 0.0, 0.0);
   ticks(1, &f);
-  // First tick: limited to f_rate_max * dt = 0.5 N.
-  EXPECT_NEAR(applied().norm(), params.safety.f_rate_max * params.period_s, 1e-12);
+  // First tick: limited to f_ve_rate_limit * dt = 0.5 N.
+  EXPECT_NEAR(applied().norm(), params.safety.f_ve_rate_limit * params.period_s, 1e-12);
   ticks(20, &f);
   EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12);
   EXPECT_EQ(driver.mode(), DriverMode::kActive);
@@ -156,17 +162,17 @@ TEST_F(DriverTest, CommandsWithNaNOrAbsurdForcesAreRejectedAndCounted) {
                                  {0.0, 0.0, 1e6},
                                  {40.0, 40.0, 0.0}};  // |f| = 56.6 N > 50
   for (const auto& b : bad) {
-    const FixtureInput c = command(b);
+    const FixtureCommandInput c = command(b);
     tick(&c);
     EXPECT_TRUE(applied().allFinite());
     EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12) << "a rejected command must not change the force";
   }
   EXPECT_EQ(driver.counters().rejected_commands, 4u);
   EXPECT_EQ(driver.counters().missed_commands, 4u);
-  // A large but acceptable command is saturated at safety.f_max, never beyond.
+  // A large but acceptable command is saturated at safety.f_ve_limit, never beyond.
   const Eigen::Vector3d big(0.0, 45.0, 0.0);
   ticks(200, &big);
-  EXPECT_NEAR(applied().norm(), params.safety.f_max, 1e-9);
+  EXPECT_NEAR(applied().norm(), params.safety.f_ve_limit, 1e-9);
   EXPECT_EQ(driver.counters().rejected_commands, 4u);
   EXPECT_EQ(backend.non_finite_writes, 0);
 }
@@ -188,7 +194,7 @@ TEST_F(DriverTest, ReleasingTheEnableRampsTheForceToZeroAndKeepsTheTrocar) {
   fresh.configure(params, backend);
   ASSERT_EQ(fresh.start(), "");
   fresh.sense(0);
-  fresh.act(FixtureInput{}, true);
+  fresh.act(FixtureCommandInput{}, true);
   EXPECT_EQ(fresh.snapshot().applied_f_ve.norm(), 0.0);
 }
 
@@ -239,6 +245,61 @@ TEST_F(DriverTest, AFaultThatMovedTheToolOutOfTheTrocarDoesNotClear) {
   EXPECT_LT(driver.kinematics().qd.cwiseAbs().maxCoeff(), 0.01);
   EXPECT_EQ(driver.counters().fault_entries, 1u);
   EXPECT_EQ(backend.non_finite_writes, 0);
+}
+
+TEST_F(DriverTest, NoTorqueJumpsNotEvenIntoAFault) {
+  // A joint too fast is a FAULT, whose braking torque g - rate M qd differs from the
+  // controller's by tens of N*m on the big joints; it is reached at the torque rate limit
+  // (by default a tenth of the joint's effort limit per tick), as every other torque.
+  params.fault_clear_s = 0.1;
+  start();
+  const Eigen::Vector3d f(1.0, 0.0, 0.0);
+  ticks(50, &f);
+  VectorJ qd = VectorJ::Zero();
+  qd(0) = 3.0;  // joint 1, limit 1.7 rad/s
+  plant.reset(plant.state().q, qd);
+  ticks(1000, &f, false);
+  EXPECT_EQ(driver.counters().fault_entries, 1u);
+  EXPECT_GT(driver.counters().torque_rate_limited, 0u);
+  const VectorJ effort(110, 110, 60, 60, 40, 20, 20, 60);  // configs/robot/miro_like.urdf
+  for (int i = 0; i < kDof; ++i)
+    EXPECT_LE(backend.max_step(i), 0.1 * effort(i) + 1e-9) << "joint " << i + 1;
+  EXPECT_LT(driver.kinematics().qd.cwiseAbs().maxCoeff(), 0.01);  // and it still brakes
+  EXPECT_EQ(backend.non_finite_writes, 0);
+}
+
+TEST_F(DriverTest, TheDefaultLimitsDoNotBindInNormalUse) {
+  // A hand leading the tool about (a few newtons, changing over tenths of a second) and a
+  // fixture spring pulling it back, pedal pressed and released: the torque rate limit and
+  // the joint position rule stay out of the way (the lab's figures depend on it).
+  SimParams sim;
+  sim.period_s = params.period_s;
+  sim.plane.enabled = true;
+  plant.configure(miro(), sim);
+  plant.reset();
+  start();
+  driver.sense(seq);  // the start tip, from the first state
+  const Eigen::Vector3d p0 = driver.snapshot().tip;
+  double max_rate = 0;
+  VectorJ last = VectorJ::Zero();
+  for (int i = 0; i < 6000; ++i) {
+    const double t = 1e-3 * i;
+    if (i > 0) driver.sense(seq);
+    plant.set_hand_wrench(Eigen::Vector3d(3.0 * std::sin(2.0 * t), 3.0 * std::cos(1.3 * t), -1.0 - std::sin(t)));
+    Eigen::Vector3d fv = -300.0 * (driver.snapshot().tip - p0) - 5.0 * driver.snapshot().tip_velocity;
+    if (fv.norm() > 15.0) fv *= 15.0 / fv.norm();  // as the fixture saturates its force
+    driver.act({.received = true, .seq = seq, .f_ve = fv, .engaged = true}, (i / 1500) % 2 == 0);
+    if (i > 0) max_rate = std::max(max_rate, (backend.last_tau - last).cwiseAbs().maxCoeff() / params.period_s);
+    last = backend.last_tau;
+    ++seq;
+  }
+  std::printf("[figures] hand-led tool, 6 s: largest |dtau/dt| %.1f N*m/s (smallest limit %.0f)\n", max_rate,
+              params.safety.tau_rate_scale * 20.0);
+  EXPECT_GT((driver.snapshot().tip - p0).norm(), 2e-3);  // the hand moved it
+  EXPECT_EQ(driver.counters().torque_rate_limited, 0u);
+  EXPECT_EQ(driver.counters().position_limit_ticks, 0u);
+  EXPECT_EQ(driver.counters().position_push_removed, 0u);
+  EXPECT_EQ(driver.mode(), DriverMode::kIdle);
 }
 
 TEST_F(DriverTest, ABackendThatStopsAnsweringIsAFault) {

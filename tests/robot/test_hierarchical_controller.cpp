@@ -133,7 +133,7 @@ TEST(HierarchicalController, NearSingularTasksAreDampedNeverNaN) {
 TEST(HierarchicalController, ParametersValidateAndDeclare) {
   ControllerParams p;
   EXPECT_TRUE(p.validate().empty());
-  p.k_t = -1;
+  p.k_trocar = -1;
   p.damping_ratio = 5;
   EXPECT_EQ(p.validate().size(), 2u);
   HierarchicalController c;

@@ -2,14 +2,20 @@
 // FK, Jacobians, M, C, g), the force observer, the safety stage, the controller and one
 // simulation step. This file includes alloc_counter.hpp, which replaces the global
 // operator new (and glibc's malloc, which Eigen's dynamic KDL arrays use), so it stands
-// alone.
+// alone. Also what robot-driver's control thread does around the tick: the input wait,
+// the pedal and hand-wrench rules, the sim reset between ticks, the mode hand-off.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdlib>
 
-#include "../alloc_counter.hpp"
+#include "../support/alloc_counter.hpp"
 #include "avf/robot/driver.hpp"
+#include "avf/robot/hand_wrench_hold.hpp"
+#include "avf/robot/mode_signal.hpp"
+#include "avf/robot/pedal_gate.hpp"
+#include "avf/robot/sim_reset_request.hpp"
+#include "avf/robot/tick_inputs.hpp"
 #include "closed_loop.hpp"
 
 namespace {
@@ -102,6 +108,59 @@ TEST(RobotAllocation, TheDriverTickAllocatesNothingInAnyMode) {
   EXPECT_EQ(d.counters().safe_mode_entries, 1u);
   EXPECT_EQ(d.counters().fault_entries, 1u);
   EXPECT_EQ(d.counters().rejected_commands, 100u);
+}
+
+TEST(RobotAllocation, TheControlThreadsInputRulesAllocateNothing) {
+  SimPlant plant;
+  plant.configure(miro_params(), SimParams{});
+  plant.reset();
+  SimBackend backend(plant);
+  DriverParams p;
+  p.model = miro_params();
+  Driver d;
+  d.configure(p, backend);
+  ASSERT_EQ(d.start(), "");
+  avf::Mailbox<FixtureCommandSample> commands;
+  avf::Mailbox<HandWrenchSample> wrenches;
+  TickInputs inputs;
+  HandWrenchHold hand;
+  hand.configure({.timeout_ticks = 5, .max_force = 200.0});
+  PedalGate pedal;
+  pedal.configure({.use_pedal = true, .lockstep = true, .timeout_ns = 1'000'000'000});
+  SimResetRequest reset;
+  ModeSignal mode;
+  FixtureCommandSample cmd{};
+  HandWrenchSample wrench{};
+  std::uint32_t missed = 0;
+  auto tick = [&](std::uint64_t seq) {
+    d.sense(seq);
+    if (seq % 3 != 0) commands.put({.seq = seq, .f_ve = {1.0, 0.0, 0.0}, .engaged = true});
+    if (seq % 4 != 0) wrenches.put({.seq = seq, .force = {0.5, 0.0, 0.0}, .torque = {}});
+    inputs.begin(seq, true);
+    inputs.wait(commands, cmd, wrenches, wrench, avf::monotonic_ns() + 100'000);  // 0.1 ms
+    const bool ok = hand.accept(wrench);
+    if (hand.update(inputs.have_wrench(), seq) == HandWrenchHold::Action::kApply && ok)
+      plant.set_hand_wrench(Eigen::Vector3d(wrench.force));
+    missed |= inputs.missed_inputs();
+    const PedalSample ps{.pressed = seq % 100 < 50, .received_ns = avf::monotonic_ns(), .stamp_ns = 0};
+    d.act(inputs.command_input(cmd), pedal.update(&ps, d.snapshot().stamp_ns, avf::monotonic_ns()));
+    if (seq % 60 == 59) reset.request(seq);
+    reset.perform_pending(true, d.mode(), [&] {
+      plant.reposition();
+      return d.restart().empty();
+    });
+    mode.publish(d.mode());
+  };
+  tick(0);  // warm-up
+  long n = 0;
+  {
+    AllocationCounter c;
+    for (std::uint64_t seq = 1; seq < 400; ++seq) tick(seq);
+    n = c.count();
+  }
+  EXPECT_EQ(n, 0);
+  EXPECT_EQ(missed, kMissedCommand | kMissedHandWrench);  // both kinds happened
+  EXPECT_GT(reset.pose_resets(), 0u);                       // and resets were performed
 }
 
 }  // namespace

@@ -149,7 +149,7 @@ inline LoopResult run_trial(const path::TaskDefinition& task, const SurgeonParam
     }
     const double gamma = box_sum / static_cast<double>(boxcar.size());
 
-    robot::FixtureInput cmd{.received = true, .seq = k, .f_ve = Eigen::Vector3d::Zero(), .engaged = false};
+    robot::FixtureCommandInput cmd{.received = true, .seq = k, .f_ve = Eigen::Vector3d::Zero(), .engaged = false};
     if (with_fixture) {
       fin.stamp_ns = snap.stamp_ns;
       fin.x = snap.tip;

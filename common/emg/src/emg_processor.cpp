@@ -88,10 +88,7 @@ std::vector<config::Issue> EmgProcessingParams::validate() const {
     }
   }
   check(weight_sum > 0, "channel_weights", "at least one weight must be > 0; sum", weight_sum);
-  check(in(threshold_open, 0, 1, true), "threshold_open", "must be in (0, 1]", threshold_open);
-  check(in(threshold_close, 0, 1, false) && threshold_close <= threshold_open, "threshold_close",
-        "must be in [0, threshold_open]", threshold_close);
-  check(in(min_dwell_s, 0, 5, false), "min_dwell_s", "must be in [0, 5]", min_dwell_s);
+  for (auto& issue : clutch().validate()) issues.push_back(std::move(issue));
   check(in(stale_timeout_s, 0, 10, true), "stale_timeout_s", "must be in (0, 10]", stale_timeout_s);
   check(in(health_window_s, 0, 10, true), "health_window_s", "must be in (0, 10]", health_window_s);
   check(std::isfinite(flat_variance_max) && flat_variance_max >= 0, "flat_variance_max",
@@ -143,6 +140,7 @@ void EmgProcessor::configure(const EmgProcessingParams& p) {
                                                                       p.sample_rate_hz));
   raw_.assign(raw_n_, {});
   mav_sum_ring_.assign(box_n_, {});
+  clutch_.configure(p.clutch());
   reset();
 }
 
@@ -171,10 +169,7 @@ void EmgProcessor::reset() {
   health_sq_.fill(0);
   health_sat_.fill(0);
   envelope_.setZero();
-  clutch_open_ = false;
-  have_transition_ = false;
-  last_transition_ns_ = 0;
-  transitions_ = 0;
+  clutch_.reset();
   have_sample_ = false;
   last_arrival_ns_ = 0;
 }
@@ -289,31 +284,16 @@ void EmgProcessor::update_idle(std::int64_t now_ns, ActivationOutput& out) noexc
 
 void EmgProcessor::decide_clutch(std::int64_t t_ns, ActivationOutput& out) noexcept {
   out.warmed_up = samples_seen_ >= warmup_samples_;
+  // Uncalibrated, warming up or stale: a forced close (ClutchDecision ignores the dwell).
   const bool allowed = calibrated_ && out.warmed_up && !out.stale;
-  bool want = false;
-  if (allowed) {
-    // Paper Sec. III-B: the clutch opens while gamma >= gamma_bar. Two thresholds give
-    // hysteresis; the dwell time holds each state for a minimum duration.
-    want = clutch_open_ ? out.gamma >= p_.threshold_close : out.gamma >= p_.threshold_open;
-  }
-  if (want != clutch_open_) {
-    const auto dwell_ns = static_cast<std::int64_t>(p_.min_dwell_s * 1e9);
-    // Safety first: a forced close (stale, uncalibrated) ignores the dwell time.
-    const bool forced = !allowed;
-    if (forced || !have_transition_ || t_ns - last_transition_ns_ >= dwell_ns) {
-      clutch_open_ = want;
-      have_transition_ = true;
-      last_transition_ns_ = t_ns;
-      ++transitions_;
-    }
-  }
+  clutch_.update(t_ns, out.gamma, allowed);
   fill_common(out);
 }
 
 void EmgProcessor::fill_common(ActivationOutput& out) const noexcept {
-  out.clutch_open = clutch_open_;
+  out.clutch_open = clutch_.open();
   out.calibrated = calibrated_;
-  out.clutch_transitions = transitions_;
+  out.clutch_transitions = clutch_.transitions();
   out.processing_delay_s = p_.processing_delay_s();
   if (!calibrated_) {
     out.gamma = 0;

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "avf/csv.hpp"
+#include "avf/core/csv.hpp"
 
 namespace avf::emg {
 

@@ -1,6 +1,6 @@
 #include "avf/emg/offline.hpp"
 
-#include "avf/csv.hpp"
+#include "avf/core/csv.hpp"
 
 namespace avf::emg {
 

@@ -12,7 +12,7 @@ void DriverParams::declare(config::Section& s) {
   s.integer("missed_ticks_to_safe", missed_ticks_to_safe, {.min = 1, .max = 10000}, "ticks",
             "consecutive ticks without a fresh fixture command before safe mode");
   s.number("max_fixture_force", max_fixture_force, {.min = 0.0, .max = 1000.0, .min_exclusive = true},
-           "N", "a fixture command with a larger |f_ve| is rejected (safety.f_max saturates below it)");
+           "N", "a fixture command with a larger |f_ve| is rejected (safety.f_ve_limit saturates below it)");
   s.section("trocar", "the trocar point the tool pivots about", [this](config::Section& t) {
     t.boolean("from_start_pose", trocar_from_start_pose,
               "true: the trocar is controller.trocar_depth above the tool tip at start; false: trocar.point");
@@ -124,6 +124,9 @@ void Driver::reset_stages() {
   f_last_valid_.setZero();
   consecutive_missed_ = 0;
   tau_ = k_.g;
+  // The torque rate limit counts from gravity compensation at this pose: what the robot
+  // holds at start, and after a simulated reposition the torque there.
+  safety_.reset_torque(tau_);
   state_ok_ = true;
 }
 
@@ -192,7 +195,7 @@ bool Driver::sense(std::uint64_t seq) {
   return read;
 }
 
-void Driver::act(const FixtureInput& command, bool enable) {
+void Driver::act(const FixtureCommandInput& command, bool enable) {
   const double dt = p_.period_s;
   flags_ = 0;
 
@@ -245,19 +248,21 @@ void Driver::act(const FixtureInput& command, bool enable) {
     snap_.applied_f_ve.setZero();
     VectorJ tau_fault = VectorJ::Zero();
     if (state_ok_) tau_fault = k_.g - p_.fault_damping_rate * (k_.M * bs_.qd);
-    safety_.limit_torque(tau_fault, VectorJ::Zero(), bs_.q, bs_.qd, tau_, flags_);
+    safety_.limit_torque(tau_fault, state_ok_ ? k_.g : VectorJ::Zero(), bs_.q, bs_.qd, dt, tau_, flags_);
   } else {
     mode_ = safe_ ? DriverMode::kSafe : (enable ? DriverMode::kActive : DriverMode::kIdle);
     const bool render = enable && !safe_ && have_valid_;
     const Eigen::Vector3d f = safety_.limit_force(f_last_valid_, render, dt, flags_);
     controller_.update(k_, ControllerInput{f}, out_);
-    safety_.limit_torque(out_.tau, out_.tau_g, bs_.q, bs_.qd, tau_, flags_);
+    safety_.limit_torque(out_.tau, out_.tau_g, bs_.q, bs_.qd, dt, tau_, flags_);
     snap_.applied_f_ve = f;
   }
   snap_.enabled = enable;
   if (flags_ & (kForceSaturated | kForceRateLimited)) ++counters_.force_saturated;
   if (flags_ & kTorqueSaturated) ++counters_.torque_saturated;
+  if (flags_ & kTorqueRateLimited) ++counters_.torque_rate_limited;
   if (flags_ & kPositionLimit) ++counters_.position_limit_ticks;
+  if (flags_ & kPositionPushRemoved) ++counters_.position_push_removed;
   if (!backend_->write(tau_)) ++counters_.backend_write_failures;
 }
 

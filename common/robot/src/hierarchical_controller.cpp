@@ -5,6 +5,8 @@
 #include <cmath>
 #include <string>
 
+#include "avf/robot/null_space.hpp"
+
 namespace avf::robot {
 
 namespace {
@@ -31,8 +33,10 @@ Eigen::Vector3d closest_on_axis(const Kinematics& k, const Eigen::Vector3d& p) {
 void ControllerParams::declare(config::Section& s) {
   const config::Bounds positive{.min = 0.0, .min_exclusive = true};
   const config::Bounds non_negative{.min = 0.0};
-  s.number("k_t", k_t, positive, "N/m", "trocar translational stiffness (paper: 2000)");
-  s.number("k_r", k_r, positive, "N*m/rad", "trocar stiffness about the tool axis (paper: 50)");
+  s.number("k_trocar", k_trocar, positive, "N/m",
+           "trocar translational stiffness (the paper's k_t in K_p: 2000; not the fixture's coupling k_t)");
+  s.number("k_trocar_rotation", k_trocar_rotation, positive, "N*m/rad",
+           "trocar stiffness about the tool axis (the paper's k_r in K_p: 50)");
   s.number("damping_ratio", damping_ratio, {.min = 0.0, .max = 2.0}, "",
            "xi of the double-diagonalisation damping design of the trocar task (paper: 0.7)");
   s.number("k_j3", k_j3, non_negative, "N*m/rad", "joint-3 null-space stiffness");
@@ -51,8 +55,9 @@ std::vector<config::Issue> ControllerParams::validate() const {
   auto check = [&](bool ok, const char* key, const char* rule, double v) {
     if (!ok) issues.push_back({key, std::string(rule) + ", got " + std::to_string(v)});
   };
-  check(std::isfinite(k_t) && k_t > 0, "k_t", "must be finite and > 0", k_t);
-  check(std::isfinite(k_r) && k_r > 0, "k_r", "must be finite and > 0", k_r);
+  check(std::isfinite(k_trocar) && k_trocar > 0, "k_trocar", "must be finite and > 0", k_trocar);
+  check(std::isfinite(k_trocar_rotation) && k_trocar_rotation > 0, "k_trocar_rotation", "must be finite and > 0",
+        k_trocar_rotation);
   check(damping_ratio >= 0 && damping_ratio <= 2, "damping_ratio", "must be in [0, 2]", damping_ratio);
   check(std::isfinite(k_j3) && k_j3 >= 0, "k_j3", "must be finite and >= 0", k_j3);
   check(std::isfinite(d_j3) && d_j3 >= 0, "d_j3", "must be finite and >= 0", d_j3);
@@ -70,7 +75,8 @@ void HierarchicalController::configure(const ControllerParams& params) {
   auto issues = params.validate();
   if (!issues.empty()) throw config::ConfigError("hierarchical controller", std::move(issues));
   p_ = params;
-  const Vector4 k(p_.k_t, p_.k_t, p_.k_t, p_.k_r);
+  // K_p = diag{k_t, k_t, k_t, k_r} (paper, after eq. T_tp).
+  const Vector4 k(p_.k_trocar, p_.k_trocar, p_.k_trocar, p_.k_trocar_rotation);
   K_p_ = k.asDiagonal();
   K_p_sqrt_ = k.cwiseSqrt().asDiagonal();
 }
@@ -143,9 +149,8 @@ void HierarchicalController::update(const Kinematics& k, const ControllerInput& 
   const Vector4 w_tp = K_p_ * out.r_tp_error + K_d_ * out.r_tp_rate;
   out.tau_tp.noalias() = -J_tp_.transpose() * w_tp;
 
-  // N_tp = I - J_tp^T Lambda_tp J_tp M^-1.
-  N_tp_.setIdentity();
-  N_tp_.noalias() -= J_tp_.transpose() * (Lambda_tp_ * MinvJt_tp_.transpose());
+  // N_tp = I - J_tp^T Lambda_tp J_tp M^-1 (paper eq. HierarchicalControl, N_tp).
+  dynamically_consistent_null_space(J_tp_, MinvJt_tp_, Lambda_tp_, N_tp_);
 
   // Level 2: the virtual-fixture force at the tip.
   J_tcp_ = k.J_tcp.topRows<3>();
@@ -157,8 +162,8 @@ void HierarchicalController::update(const Kinematics& k, const ControllerInput& 
   MinvJt_stack_.noalias() = M_inv_ * J_stack_.transpose();
   A_stack_.noalias() = J_stack_ * MinvJt_stack_;
   inv_stack_.compute(A_stack_, p_.singular_eps, p_.singular_rho2, Lambda_stack_);
-  N_stack_.setIdentity();
-  N_stack_.noalias() -= J_stack_.transpose() * (Lambda_stack_ * MinvJt_stack_.transpose());
+  // The paper's N_tcp, of the stacked task (header: why the stack).
+  dynamically_consistent_null_space(J_stack_, MinvJt_stack_, Lambda_stack_, N_stack_);
   const int j = p_.null_space_joint;
   const double tau_joint = -p_.k_j3 * (k.q(j) - q3_d_) - p_.d_j3 * k.qd(j);
   // N_tp N_stack e_j tau_joint: only column j of N_stack is needed.

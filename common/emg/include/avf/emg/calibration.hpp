@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "avf/config.hpp"
+#include "avf/core/config.hpp"
 #include "avf/emg/emg_types.hpp"
 
 namespace avf::emg {

@@ -3,7 +3,7 @@
 //
 //   x_c[k] (int8) -> |x_c| -> MAV over mav_window_s -> smoothing -> normalisation with the
 //   stored calibration -> activation gamma in [0, 1] -> clutch (threshold, hysteresis,
-//   minimum dwell) ; plus per-channel health (flat-lined, saturated) and a stale stream.
+//   minimum dwell: ClutchDecision) ; plus per-channel health (flat-lined, saturated) and a stale stream.
 //
 // Smoothing is a configured choice (docs/emg.md, "Latency"):
 //   boxcar       the paper's 0.5 s moving average: group delay (N-1)/2 samples, 247.5 ms
@@ -20,8 +20,9 @@
 #include <string>
 #include <vector>
 
-#include "avf/config.hpp"
+#include "avf/core/config.hpp"
 #include "avf/emg/calibration.hpp"
+#include "avf/emg/clutch_decision.hpp"
 #include "avf/emg/emg_types.hpp"
 
 namespace avf::emg {
@@ -52,6 +53,8 @@ struct EmgProcessingParams {
 
   void declare(config::Section& s);
   std::vector<config::Issue> validate() const;
+  // The three clutch keys above, for ClutchDecision (and `vfctl fixture replay`).
+  ClutchParams clutch() const { return {threshold_open, threshold_close, min_dwell_s}; }
 
   // Window lengths in samples (at least 1).
   std::size_t mav_samples() const;
@@ -134,10 +137,7 @@ class EmgProcessor {
   bool calibrated_ = false;
   ChannelVector rest_ = ChannelVector::Zero(), span_ = ChannelVector::Ones();
 
-  bool clutch_open_ = false;
-  bool have_transition_ = false;
-  std::int64_t last_transition_ns_ = 0;
-  std::uint64_t transitions_ = 0;
+  ClutchDecision clutch_;  // paper Sec. III-B, shared with `vfctl fixture replay`
   bool have_sample_ = false;
   std::int64_t last_arrival_ns_ = 0;
 };

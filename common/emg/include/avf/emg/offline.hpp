@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "avf/config.hpp"
+#include "avf/core/config.hpp"
 #include "avf/emg/calibration.hpp"
 #include "avf/emg/emg_processor.hpp"
 #include "avf/emg/emg_recording.hpp"

@@ -14,6 +14,8 @@
 // force ramps to zero within safety.release_time_s, the trocar constraint and gravity
 // compensation stay. The first fresh command leaves SAFE. A command with a non-finite
 // force or |f_ve| > max_fixture_force is rejected (counted) and treated as missing.
+// Every torque leaves through the safety stage (safety_stage.hpp: finite check, joint
+// position limits, rate and magnitude limits), in every mode.
 //
 // Modes: ACTIVE (enable held, fixture force rendered), IDLE (enable released: force
 // ramped to zero, trocar and gravity kept), SAFE (above), FAULT (a joint faster than its
@@ -37,7 +39,7 @@
 #include <string_view>
 #include <vector>
 
-#include "avf/config.hpp"
+#include "avf/core/config.hpp"
 #include "avf/robot/backend.hpp"
 #include "avf/robot/force_estimator.hpp"
 #include "avf/robot/hierarchical_controller.hpp"
@@ -70,8 +72,9 @@ struct DriverParams {
 enum class DriverMode { kIdle, kActive, kSafe, kFault };
 const char* to_string(DriverMode m);
 
-// A FixtureCommand as the driver needs it.
-struct FixtureInput {
+// A FixtureCommand as the driver needs it (not fixture::FixtureInput, the fixture law's
+// input).
+struct FixtureCommandInput {
   bool received = false;   // a command carrying the current tick's seq arrived in time
   std::uint64_t seq = 0;
   Eigen::Vector3d f_ve = Eigen::Vector3d::Zero();  // robot force at the tip, base frame [N]
@@ -106,7 +109,9 @@ struct DriverCounters {
   std::uint64_t backend_write_failures = 0;
   std::uint64_t force_saturated = 0;     // ticks with |f_ve| saturated or rate-limited
   std::uint64_t torque_saturated = 0;
-  std::uint64_t position_limit_ticks = 0;
+  std::uint64_t torque_rate_limited = 0; // ticks with a joint torque rate-limited
+  std::uint64_t position_limit_ticks = 0;   // ticks with a joint within the margin of a limit
+  std::uint64_t position_push_removed = 0;  // ... and a torque into that limit removed
 };
 
 class Driver {
@@ -129,7 +134,7 @@ class Driver {
 
   bool sense(std::uint64_t seq);   // false: the backend gave no state (previous one kept)
   const DriverSnapshot& snapshot() const { return snap_; }
-  void act(const FixtureInput& command, bool enable);
+  void act(const FixtureCommandInput& command, bool enable);
 
   DriverMode mode() const { return mode_; }
   const DriverCounters& counters() const { return counters_; }

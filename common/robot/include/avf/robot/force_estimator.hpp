@@ -24,7 +24,7 @@
 
 #include <vector>
 
-#include "avf/config.hpp"
+#include "avf/core/config.hpp"
 #include "avf/robot/robot_model.hpp"
 #include "avf/robot/types.hpp"
 

@@ -6,6 +6,8 @@
 //   tau_tcp =  J_tcp^T f_ve                          level 2: virtual-fixture force at the tip
 //   tau_j3  =  e_3 (-k_j3 (q_3 - q_3,d) - d_j3 q_3') level 3: joint-3 impedance (elbow)
 //   N_x = I - J_x^T Lambda_x J_x M^-1,  Lambda_x = (J_x M^-1 J_x^T)^-1 (damped)
+//         (dynamically_consistent_null_space(), null_space.hpp, for both projectors)
+//   K_p = diag{k_t, k_t, k_t, k_r}  (k_trocar, k_trocar_rotation here: the paper's k_t is also the fixture's coupling)
 //
 // Sign: the paper writes tau_tp = J^T(K_p r~ + K_d r~') with r~ = r - r_d; the restoring
 // torque is the negative of that, which is what is implemented.
@@ -40,7 +42,7 @@
 
 #include <vector>
 
-#include "avf/config.hpp"
+#include "avf/core/config.hpp"
 #include "avf/robot/damped_inverse.hpp"
 #include "avf/robot/robot_model.hpp"
 #include "avf/robot/types.hpp"
@@ -48,8 +50,8 @@
 namespace avf::robot {
 
 struct ControllerParams {
-  double k_t = 2000.0;          // trocar translational stiffness [N/m]
-  double k_r = 50.0;            // trocar rotational stiffness about the tool axis [N*m/rad]
+  double k_trocar = 2000.0;          // paper k_t: trocar translational stiffness [N/m]
+  double k_trocar_rotation = 50.0;  // paper k_r: trocar stiffness about the tool axis [N*m/rad]
   double damping_ratio = 0.7;   // xi of the double-diagonalisation design
   double k_j3 = 20.0;           // joint-3 null-space stiffness [N*m/rad]
   double d_j3 = 10.0;           // joint-3 null-space damping [N*m*s/rad] (elbow self-motion ~0.5 damping ratio)

@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "avf/config.hpp"
+#include "avf/core/config.hpp"
 #include "avf/robot/types.hpp"
 #include "avf/robot/urdf_chain.hpp"
 

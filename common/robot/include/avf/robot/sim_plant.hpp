@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "avf/config.hpp"
+#include "avf/core/config.hpp"
 #include "avf/robot/backend.hpp"
 #include "avf/robot/robot_model.hpp"
 #include "avf/robot/types.hpp"

@@ -1,0 +1,126 @@
+// The shell every service runs in: command line, configuration, logging, the DDS
+// participant, the 1 Hz heartbeat, the systemd watchdog, and clean shutdown on
+// SIGINT/SIGTERM.
+//
+//   int main(int argc, char** argv) {
+//     return avf::run_service<MyParams>("my-service", argc, argv,
+//         [](avf::ServiceContext& ctx, MyParams& p) { ...; ctx.ready(); while (ctx.wait_for_stop(100ms)) {...} });
+//   }
+//
+// Exit codes: 0 clean stop, 1 runtime failure, 2 bad command line or configuration.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "avf/core/config.hpp"
+#include "avf/dds/participant.hpp"
+#include "avf/core/periodic_loop.hpp"
+
+namespace avf {
+
+// Keys every service shares: dds.*, log.*, heartbeat.*.
+struct CommonParams {
+  std::int64_t domain_id = 0;
+  std::filesystem::path profiles_file;
+  std::string participant_profile = "avf_participant";
+  std::string log_level = "info";
+  double heartbeat_period_s = 1.0;
+  void declare(config::Section& top);
+};
+
+class ServiceContext {
+ public:
+  ServiceContext(std::string name, const CommonParams& common);
+  ~ServiceContext();
+  ServiceContext(const ServiceContext&) = delete;
+  ServiceContext& operator=(const ServiceContext&) = delete;
+
+  const std::string& name() const { return name_; }
+  dds::Participant& participant() { return *participant_; }
+  spdlog::logger& log() { return *log_; }
+
+  // Call once the service is configured and active: state RUNNING, systemd READY=1.
+  void ready(const std::string& status = "running");
+  // Thread-safe; shown in the heartbeat and by `vfctl status`.
+  void set_state(msg::ProcessState state, const std::string& status);
+
+  // A named counter reported in every heartbeat. Register before ready(); the returned
+  // reference stays valid for the context's life and is safe to bump from any thread.
+  std::atomic<std::int64_t>& counter(const std::string& name);
+
+  // The main periodic loop, whose statistics go into the heartbeat.
+  void attach_loop(PeriodicLoop* loop) { loop_.store(loop); }
+
+  // Marks the main loop alive; the systemd watchdog is fed only while it is.
+  void alive() { alive_.store(true, std::memory_order_relaxed); }
+
+  bool stop_requested() const { return stop_.load(std::memory_order_relaxed); }
+  // Sleeps up to `timeout`; returns false once a stop was requested. Marks alive.
+  bool wait_for_stop(std::chrono::nanoseconds timeout);
+  void request_stop();
+
+  // Publishes a diagnostic event (and logs it). Not for the 1 kHz path.
+  void diagnostic(msg::DiagnosticLevel level, const std::string& code, const std::string& message);
+
+ private:
+  void heartbeat_loop();
+  void publish_heartbeat();
+
+  std::string name_;
+  std::shared_ptr<spdlog::logger> log_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<msg::Heartbeat>> heartbeat_writer_;
+  std::unique_ptr<dds::Writer<msg::Diagnostic>> diagnostic_writer_;
+  msg::Heartbeat heartbeat_;
+  msg::Diagnostic diagnostic_msg_;
+  std::mutex diagnostic_mutex_;
+
+  std::mutex state_mutex_;
+  msg::ProcessState state_ = msg::PROCESS_STARTING;
+  std::string status_ = "starting";
+
+  std::mutex counters_mutex_;
+  std::deque<std::pair<std::string, std::atomic<std::int64_t>>> counters_;
+
+  std::atomic<PeriodicLoop*> loop_{nullptr};
+  std::atomic<bool> alive_{true};
+  std::atomic<bool> stop_{false};
+  std::mutex stop_mutex_;
+  std::condition_variable stop_cv_;
+
+  std::chrono::nanoseconds heartbeat_period_;
+  std::int64_t started_ns_;
+  std::thread heartbeat_thread_;
+};
+
+namespace detail {
+// Runs the whole lifecycle; `declare` declares the service's own keys on the top
+// section, `body` runs until a stop is requested.
+int run_service(const std::string& name, int argc, char** argv,
+                const std::function<void(config::Section&)>& declare,
+                const std::function<void(ServiceContext&)>& body);
+}  // namespace detail
+
+// Params: default-constructible, with `void declare(config::Section& top)`.
+template <class Params>
+int run_service(const std::string& name, int argc, char** argv,
+                const std::function<void(ServiceContext&, Params&)>& body) {
+  Params params;
+  return detail::run_service(
+      name, argc, argv, [&params](config::Section& top) { params.declare(top); },
+      [&](ServiceContext& ctx) { body(ctx, params); });
+}
+
+}  // namespace avf

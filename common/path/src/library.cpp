@@ -1,0 +1,257 @@
+#include "avf/path/library.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <sstream>
+
+#include "avf/core/csv.hpp"
+#include "avf/core/config.hpp"
+
+namespace avf::path {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::function<void(const fs::path&, std::size_t)> g_write_hook;
+
+constexpr const char* kPathSuffix = ".path.json";
+constexpr const char* kDemoSuffix = ".demo.csv";
+constexpr const char* kTmpPrefix = ".tmp-";
+
+std::string utc_now(const char* format) {
+  const auto t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof(buf), format, &tm);
+  return buf;
+}
+
+std::string slug(const std::string& name) {
+  std::string s;
+  for (char c : name) {
+    if (std::isalnum(static_cast<unsigned char>(c))) s += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    else if (!s.empty() && s.back() != '-') s += '-';
+  }
+  while (!s.empty() && s.back() == '-') s.pop_back();
+  if (s.empty()) s = "path";
+  return s.substr(0, 40);
+}
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+void fsync_dir(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+}  // namespace
+
+void Library::set_write_hook(std::function<void(const fs::path&, std::size_t)> hook) {
+  g_write_hook = std::move(hook);
+}
+
+void write_file_atomically(const fs::path& file, const std::string& text) {
+  const fs::path tmp = file.parent_path() / (std::string(kTmpPrefix) + file.filename().string());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw PathError("cannot write " + tmp.string() + ": " + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const std::size_t chunk = std::min<std::size_t>(64 * 1024, text.size() - done);
+    const ssize_t n = ::write(fd, text.data() + done, chunk);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw PathError("cannot write " + tmp.string() + ": " + why);
+    }
+    done += static_cast<std::size_t>(n);
+    if (g_write_hook) g_write_hook(file, done);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) throw PathError("cannot flush " + tmp.string());
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+  if (ec) throw PathError("cannot rename " + tmp.string() + ": " + ec.message());
+  fsync_dir(file.parent_path());
+}
+
+std::string demonstration_to_csv(const std::vector<DemoSample>& demo) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "t,x,y,z,ax,ay,az\n";
+  for (const auto& d : demo) {
+    os << d.t << ',' << d.position.x() << ',' << d.position.y() << ',' << d.position.z() << ','
+       << d.axis.x() << ',' << d.axis.y() << ',' << d.axis.z() << '\n';
+  }
+  return os.str();
+}
+
+std::vector<DemoSample> demonstration_from_csv(const fs::path& file) {
+  try {
+    const auto t = csv::read(file, {"t", "x", "y", "z", "ax", "ay", "az"});
+    const std::size_t c[7] = {t.column("t"), t.column("x"), t.column("y"), t.column("z"),
+                              t.column("ax"), t.column("ay"), t.column("az")};
+    std::vector<DemoSample> demo(t.rows.size());
+    for (std::size_t k = 0; k < demo.size(); ++k) {
+      const auto& r = t.rows[k];
+      demo[k].t = r[c[0]];
+      demo[k].position = {r[c[1]], r[c[2]], r[c[3]]};
+      demo[k].axis = {r[c[4]], r[c[5]], r[c[6]]};
+    }
+    return demo;
+  } catch (const csv::CsvError& e) {
+    throw PathError(e.what());
+  }
+}
+
+Library::Library(fs::path dir) : dir_(std::move(dir)) {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec || !fs::is_directory(dir_)) {
+    throw PathError("path library " + dir_.string() + " is not a usable directory: " + ec.message());
+  }
+  scan();
+}
+
+void Library::scan() {
+  records_.clear();
+  broken_.clear();
+  for (const auto& entry : fs::directory_iterator(dir_)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(kTmpPrefix, 0) == 0) {  // left by a crash mid-write: never complete
+      std::error_code ec;
+      fs::remove(entry.path(), ec);
+      continue;
+    }
+    if (!ends_with(name, kPathSuffix)) continue;
+    const std::string id = name.substr(0, name.size() - std::strlen(kPathSuffix));
+    try {
+      const auto j = config::read_json_file(entry.path());
+      const auto p = Path::from_json(j);
+      PathRecord r;
+      r.id = id;
+      r.length = p.length();
+      const auto meta = j.value("metadata", nlohmann::json::object());
+      r.name = meta.value("name", id);
+      r.created = meta.value("created", "");
+      r.has_demonstration = fs::exists(demo_file(id));
+      records_.push_back(r);
+    } catch (const std::exception& e) {
+      broken_.push_back(name + ": " + e.what());
+    }
+  }
+  std::sort(records_.begin(), records_.end(),
+            [](const PathRecord& a, const PathRecord& b) { return a.id < b.id; });
+  const fs::path active_file = dir_ / "active.json";
+  if (fs::exists(active_file)) {
+    try {
+      const auto j = config::read_json_file(active_file);
+      active_.id = j.at("id").get<std::string>();
+      active_.version = j.at("version").get<std::uint32_t>();
+      if (!active_.id.empty() && !contains(active_.id)) {
+        broken_.push_back("active.json names " + active_.id + ", which is not in the library");
+        active_.id.clear();
+      }
+    } catch (const std::exception& e) {
+      broken_.push_back(std::string("active.json: ") + e.what());
+      active_ = {};
+    }
+  }
+}
+
+fs::path Library::path_file(const std::string& id) const { return dir_ / (id + kPathSuffix); }
+fs::path Library::demo_file(const std::string& id) const { return dir_ / (id + kDemoSuffix); }
+
+std::vector<PathRecord> Library::list() const { return records_; }
+
+bool Library::contains(const std::string& id) const {
+  return std::any_of(records_.begin(), records_.end(), [&](const PathRecord& r) { return r.id == id; });
+}
+
+PathRecord Library::record(const std::string& id) const {
+  for (const auto& r : records_) {
+    if (r.id == id) return r;
+  }
+  throw PathError("no path '" + id + "' in the library " + dir_.string());
+}
+
+std::string Library::add(const Path& path, const std::string& name,
+                         const std::vector<DemoSample>* demonstration, const nlohmann::json& fit) {
+  std::string id = slug(name) + "-" + utc_now("%Y%m%dT%H%M%S");
+  for (int k = 2; contains(id) || fs::exists(path_file(id)); ++k) {
+    id = slug(name) + "-" + utc_now("%Y%m%dT%H%M%S") + "-" + std::to_string(k);
+  }
+  auto j = path.to_json();
+  const std::string created = utc_now("%Y-%m-%dT%H:%M:%SZ");
+  j["metadata"] = {{"id", id}, {"name", name}, {"created", created}, {"length", path.length()},
+                   {"demonstration", demonstration ? id + kDemoSuffix : ""},
+                   {"demonstration_samples", demonstration ? demonstration->size() : 0}, {"fit", fit}};
+  // The demonstration first: a path file never names a demonstration that is missing.
+  if (demonstration) write_file_atomically(demo_file(id), demonstration_to_csv(*demonstration));
+  write_file_atomically(path_file(id), j.dump(1));
+  records_.push_back({id, name, created, path.length(), demonstration != nullptr});
+  std::sort(records_.begin(), records_.end(),
+            [](const PathRecord& a, const PathRecord& b) { return a.id < b.id; });
+  return id;
+}
+
+std::string Library::import_file(const fs::path& file) {
+  nlohmann::json j;
+  try {
+    j = config::read_json_file(file);
+  } catch (const config::ConfigError& e) {
+    throw PathError(e.what());
+  }
+  const auto p = Path::from_json(j);  // validates
+  const auto meta = j.value("metadata", nlohmann::json::object());
+  const std::string name = meta.value("name", file.stem().string());
+  nlohmann::json fit = meta.value("fit", nlohmann::json::object());
+  fit["imported_from"] = file.string();
+  return add(p, name, nullptr, fit);
+}
+
+Path Library::load(const std::string& id) const {
+  record(id);  // throws if unknown
+  try {
+    return Path::from_json(config::read_json_file(path_file(id)));
+  } catch (const config::ConfigError& e) {
+    throw PathError(e.what());
+  }
+}
+
+void Library::remove(const std::string& id) {
+  record(id);
+  if (active_.id == id) throw PathError("path '" + id + "' is active: select another one first");
+  std::error_code ec;
+  fs::remove(path_file(id), ec);
+  if (ec) throw PathError("cannot delete " + path_file(id).string() + ": " + ec.message());
+  fs::remove(demo_file(id), ec);
+  fsync_dir(dir_);
+  records_.erase(std::remove_if(records_.begin(), records_.end(),
+                                [&](const PathRecord& r) { return r.id == id; }),
+                 records_.end());
+}
+
+Library::Active Library::select(const std::string& id) {
+  if (!id.empty()) record(id);
+  Active next{id, active_.version + 1};
+  write_file_atomically(dir_ / "active.json",
+                        nlohmann::json{{"id", next.id}, {"version", next.version}}.dump() + "\n");
+  active_ = next;
+  return active_;
+}
+
+}  // namespace avf::path

@@ -1,0 +1,114 @@
+// What one robot-driver tick waits for, and what it missed (ARCHITECTURE.md, Timing;
+// docs/robot.md, "Inputs and their checks"): the FixtureCommand carrying the tick's seq,
+// and, while a hand-wrench publisher is matched and hand_wrench.wait is set, the
+// HandWrench carrying it. A sample for another tick never counts (a late one belongs to
+// a tick that has gone on).
+//
+//   begin(tick, wrench_expected)    at the start of the wait
+//   wait(...)                       reads the two mailboxes, sleeps on the one still
+//                                   missing (the command first), until complete() or the
+//                                   deadline; or offer_command()/offer_wrench() by hand
+//   missed_inputs()                 the kMissed* bits, published with the next state
+//   wait_tick_zero(...)             the handshake on tick 0 before the clock starts
+//
+// The wait never takes a lock: the mailboxes are sequence locks with a futex to sleep
+// on (avf/core/mailbox.hpp). Nothing allocates or throws. One thread uses an instance.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+
+#include "avf/core/mailbox.hpp"
+#include "avf/core/periodic_loop.hpp"
+#include "avf/robot/driver.hpp"
+
+namespace avf::robot {
+
+// RobotState.missed_inputs bits (the values of idl/Robot.idl's ROBOT_MISSED_*).
+enum MissedInput : std::uint32_t {
+  kMissedCommand = 1u << 0,     // the tick ran without its own FixtureCommand
+  kMissedHandWrench = 1u << 1,  // the tick ran without its own HandWrench (simulation)
+};
+
+// A FixtureCommand as the listener hands it over (trivially copyable, for a Mailbox).
+struct FixtureCommandSample {
+  std::uint64_t seq = 0;  // the tick it answers
+  double f_ve[3] = {};    // robot force at the tip, base frame [N]
+  bool engaged = false;
+};
+
+class TickInputs {
+ public:
+  // What to sleep on while the inputs are incomplete.
+  enum class Next { kNothing, kCommand, kHandWrench };
+
+  void begin(std::uint64_t tick, bool wrench_expected);
+
+  // The newest sample's seq: true (and from then on have_*()) if it is this tick's.
+  bool offer_command(std::uint64_t seq);
+  bool offer_wrench(std::uint64_t seq);
+
+  std::uint64_t tick() const { return tick_; }
+  bool wrench_expected() const { return wrench_expected_; }
+  bool have_command() const { return have_command_; }
+  bool have_wrench() const { return have_wrench_; }
+  bool wrench_missed() const { return wrench_expected_ && !have_wrench_; }
+  // This tick's command is in, and its wrench if one is expected.
+  bool complete() const { return have_command_ && !wrench_missed(); }
+  Next next() const;
+  std::uint32_t missed_inputs() const;
+
+  // What the driver gets: `command` if it is this tick's, else "none received".
+  FixtureCommandInput command_input(const FixtureCommandSample& command) const;
+
+  // Reads the mailboxes into `command` / `wrench` until complete() or the absolute
+  // CLOCK_MONOTONIC time `deadline_ns` (avf::monotonic_ns()). `command` and `wrench`
+  // hold this tick's samples where have_command() / have_wrench() say so; otherwise
+  // whatever was read last. Wrench: any trivially copyable type with a `seq`.
+  template <class Wrench>
+  void wait(const Mailbox<FixtureCommandSample>& commands, FixtureCommandSample& command,
+            const Mailbox<Wrench>& wrenches, Wrench& wrench, std::int64_t deadline_ns) {
+    for (;;) {
+      // Events first: a put() after the reads below wakes the sleep.
+      const std::uint32_t ce = commands.events(), we = wrenches.events();
+      if (!have_command_ && commands.read(command)) offer_command(command.seq);
+      if (!have_wrench_ && wrenches.read(wrench)) offer_wrench(wrench.seq);
+      if (complete() || monotonic_ns() >= deadline_ns) return;
+      if (next() == Next::kCommand) {
+        commands.wait_change(ce, deadline_ns);
+      } else {
+        wrenches.wait_change(we, deadline_ns);
+      }
+    }
+  }
+
+  // The tick-0 handshake (before the clock starts, while peers are still being
+  // discovered): true once the command for tick 0, and its wrench if
+  // `wrench_expected()` says one is expected, are the newest samples; false at the
+  // absolute CLOCK_MONOTONIC time `deadline_ns`. Unlike wait(), both samples are read
+  // afresh and `wrench_expected()` is asked on every attempt, and it sleeps on the
+  // command only (a wrench that comes later is seen at the next command or deadline).
+  template <class Wrench, class Expected>
+  bool wait_tick_zero(const Mailbox<FixtureCommandSample>& commands, FixtureCommandSample& command,
+                      const Mailbox<Wrench>& wrenches, Wrench& wrench, Expected&& wrench_expected,
+                      std::int64_t deadline_ns) {
+    while (monotonic_ns() < deadline_ns) {
+      const std::uint32_t ce = commands.events();
+      begin(0, wrench_expected());
+      if (wrench_expected_ && wrenches.read(wrench)) offer_wrench(wrench.seq);
+      if (commands.read(command)) offer_command(command.seq);
+      if (complete()) return true;
+      commands.wait_change(ce, deadline_ns);
+    }
+    return false;
+  }
+
+ private:
+  std::uint64_t tick_ = 0;
+  bool wrench_expected_ = false;
+  bool have_command_ = false;
+  bool have_wrench_ = false;
+};
+
+}  // namespace avf::robot

@@ -1,0 +1,77 @@
+// What vfctl's command groups share. Each group (status.cpp, echo_pub.cpp, path.cpp, ...)
+// adds its subcommands to the CLI11 app; the subcommand chosen on the command line
+// leaves its command in `chosen`, and main() runs it once parsing has succeeded, so a
+// bad command line is reported (exit 2) before anything joins the DDS domain.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "avf/dds/participant.hpp"
+
+namespace avf::vfctl {
+
+// Exit codes (docs/running.md, "vfctl"); scripts and tests rely on them.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;  // the command ran and failed: no reply, refused, bad file
+inline constexpr int kExitUsage = 2;    // bad command line, unknown topic, malformed sample
+inline constexpr int kExitMissing = 3;  // status --expect: a process is missing or not running
+
+// The global part of the command line, and the DDS participant of the online commands.
+class Console {
+ public:
+  Console(int domain_id, std::filesystem::path profiles_file)
+      : domain_id_(domain_id), profiles_file_(std::move(profiles_file)) {}
+
+  int domain_id() const { return domain_id_; }
+  // Joins the domain on first use (offline commands never do). Throws dds::DdsError.
+  dds::Participant& participant();
+
+ private:
+  int domain_id_;
+  std::filesystem::path profiles_file_;
+  std::unique_ptr<dds::Participant> participant_;
+};
+
+using Command = std::function<int(Console&)>;
+
+// Makes `sub` leave `run(console, *options)` in `chosen` when it is the subcommand given.
+// `options` holds the values CLI11 binds while parsing; the callback keeps it alive.
+template <class Options, class Run>
+void on_chosen(CLI::App* sub, Command& chosen, std::shared_ptr<Options> options, Run run) {
+  sub->callback([&chosen, options, run] {
+    chosen = [options, run](Console& console) { return run(console, *options); };
+  });
+}
+
+// The command groups.
+void add_status(CLI::App& app, Command& chosen);    // status
+void add_echo_pub(CLI::App& app, Command& chosen);  // echo, pub, topics
+void add_path(CLI::App& app, Command& chosen);      // path list|select|delete|import|record|fit
+void add_emg(CLI::App& app, Command& chosen);       // emg calibrate|process
+void add_fixture(CLI::App& app, Command& chosen);   // fixture on|off|replay, robot reset
+void add_session(CLI::App& app, Command& chosen);   // session start|stop, trial start|stop
+void add_export(CLI::App& app, Command& chosen);    // export
+
+// Option checks shared by the groups (a failed check is a usage error, exit 2). Their
+// messages read after the option's name: "--wait takes seconds ...", the wording the
+// scripts and tests have always seen.
+std::optional<double> parse_seconds(const std::string& text);  // finite and >= 0
+extern const CLI::Validator kSeconds;          // finite, >= 0
+extern const CLI::Validator kPositiveInteger;  // 1, 2, ...
+// Exactly one of `choices`: "must be free or vf (got 'x')".
+CLI::Validator one_of(std::vector<std::string> choices);
+// Whether `name` is a topic of topics.hpp; if not, says so (exit 2 follows).
+bool known_topic(const std::string& command, const std::string& name);
+
+// Sends a SessionCommand to the services and waits up to `timeout_s` for the
+// CommandReply with its id; prints the reply (command.cpp). kExitOk if the reply says ok,
+// kExitFailure if it refuses, no service subscribes, or no reply comes in time.
+int send_command(dds::Participant& participant, msg::SessionCommand cmd, double timeout_s = 10.0);
+
+}  // namespace avf::vfctl

@@ -1,0 +1,84 @@
+# Real processes over real DDS: each test starts one service or a few, on a DDS domain of
+# its own (docs/testing.md lists them), and checks what crosses the wire.
+set(_qos ${PROJECT_SOURCE_DIR}/configs/qos/avf_qos.xml)
+
+# Start-up of every service: --help, bad configurations, clean stop on SIGTERM.
+set(AVF_SERVICES robot-driver fixture-controller path-server myo-bridge intent-estimator
+    experiment-logger sim-operator)
+foreach(svc IN LISTS AVF_SERVICES)
+  add_test(NAME service_startup_${svc}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/service_startup_test.sh $<TARGET_FILE:avf-${svc}>
+            ${PROJECT_SOURCE_DIR}/configs/${svc}.json $<TARGET_FILE:avf-vfctl> ${svc})
+  list(FIND AVF_SERVICES ${svc} _index)
+  math(EXPR _domain "120 + ${_index}")
+  set_tests_properties(service_startup_${svc} PROPERTIES LABELS wiring TIMEOUT 60
+    ENVIRONMENT "AVF_DOMAIN_ID=${_domain};FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
+endforeach()
+
+# The whole simulated lab under the supervisor: heartbeats, restart after SIGKILL, clean stop.
+add_test(NAME supervisor_integration
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/supervisor_integration_test.sh $<TARGET_FILE:avf-supervisor>
+          $<TARGET_FILE:avf-vfctl> ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
+# RUN_SERIAL: it starts the whole lab (7 processes); beside other wiring tests on 2 cores
+# the restart after SIGKILL was once slower than the wait.
+set_tests_properties(supervisor_integration PROPERTIES LABELS wiring TIMEOUT 120 RUN_SERIAL TRUE
+  ENVIRONMENT "AVF_DOMAIN_ID=140")
+
+# fixture-controller over real DDS with a scripted robot-state stream.
+add_executable(fixture_controller_e2e fixture_controller_e2e.cpp)
+target_link_libraries(fixture_controller_e2e PRIVATE avf_dds avf_warnings)
+add_test(NAME fixture_controller_e2e
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fixture_controller_e2e.sh $<TARGET_FILE:avf-fixture-controller>
+          $<TARGET_FILE:fixture_controller_e2e> ${_qos})
+set_tests_properties(fixture_controller_e2e PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=141")
+
+# The EMG chain over DDS: muscle drive -> myo-bridge -> intent-estimator, calibration via vfctl.
+add_test(NAME emg_chain_over_dds
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/emg_chain_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${_qos})
+set_tests_properties(emg_chain_over_dds PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=142")
+
+# avf-myo-bridge with source "myo" on a pseudo-terminal served by the emulated BLED112 +
+# Myo (tests/emg/bled112_emulator.*), replaying a real recording.
+add_test(NAME myo_bridge_over_pty_dds
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/myo_bridge_pty_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${_qos} ${PROJECT_SOURCE_DIR}/tests/emg/data/libemg_emg_data_myo.csv)
+set_tests_properties(myo_bridge_over_pty_dds PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=143")
+
+# experiment-logger over real DDS: sessions, trials, a 1 kHz stream without gaps, metrics,
+# vfctl export; and SIGKILL of the logger in the middle of a trial. The publisher is a
+# synthetic 1 kHz source of RobotState, FixtureCommand and FixtureState on a task path.
+add_executable(avf_logger_test_publisher logger_test_publisher.cpp)
+target_link_libraries(avf_logger_test_publisher PRIVATE avf_dds avf_warnings)
+foreach(t e2e sigkill)
+  add_test(NAME logger_${t}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/logger_${t}_test.sh $<TARGET_FILE:avf-experiment-logger>
+            $<TARGET_FILE:avf-vfctl> $<TARGET_FILE:avf_logger_test_publisher> ${PROJECT_SOURCE_DIR})
+endforeach()
+set_tests_properties(logger_e2e PROPERTIES LABELS wiring TIMEOUT 180
+  ENVIRONMENT "AVF_DOMAIN_ID=146;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
+set_tests_properties(logger_sigkill PROPERTIES LABELS wiring TIMEOUT 180
+  ENVIRONMENT "AVF_DOMAIN_ID=147;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
+
+# robot-driver through real processes: lockstep = real time, watchdog, rejected commands.
+add_executable(driver_responder driver_responder.cpp)
+target_link_libraries(driver_responder PRIVATE avf_dds avf_warnings)
+add_test(NAME robot_driver_clock_and_watchdog
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robot_driver_clock_test.sh $<TARGET_FILE:avf-robot-driver>
+          $<TARGET_FILE:driver_responder> $<TARGET_FILE:avf-vfctl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(robot_driver_clock_and_watchdog PROPERTIES LABELS wiring TIMEOUT 240
+  ENVIRONMENT "AVF_DOMAIN_ID=150")
+
+# path-server with real processes: a demonstration recorded in simulation, restart
+# republishing the same active path, a late fixture-controller receiving it.
+add_test(NAME path_server_wiring
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/path_server_wiring_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(path_server_wiring PROPERTIES LABELS wiring TIMEOUT 300 ENVIRONMENT "AVF_DOMAIN_ID=152")
+
+# vfctl's offline commands (no DDS): path fit and fixture replay on files.
+add_test(NAME vfctl_offline_fit_and_replay
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vfctl_offline_test.sh $<TARGET_FILE:avf-vfctl>)
+set_tests_properties(vfctl_offline_fit_and_replay PROPERTIES LABELS unit TIMEOUT 60)
+
+# An external tool of another DDS vendor (Cyclone DDS) subscribing to our topics.
+add_subdirectory(external)

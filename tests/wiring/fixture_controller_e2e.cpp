@@ -1,0 +1,218 @@
+// fixture-controller end to end over DDS: a scripted robot-state stream in, fixture
+// commands out with matching sequence numbers and the forces the paper's law gives.
+// Run by fixture_controller_e2e.sh, which starts the real avf-fixture-controller.
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdlib>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+#include <thread>
+
+#include "avf/dds/participant.hpp"
+#include "avf/dds/path_msg.hpp"
+
+using namespace std::chrono_literals;
+
+namespace {
+
+int failures = 0;
+void check(bool ok, const std::string& what) {
+  std::cout << (ok ? "ok: " : "FAIL: ") << what << std::endl;
+  if (!ok) ++failures;
+}
+
+}  // namespace
+
+int main() {
+  namespace dds = avf::dds;
+  namespace msg = avf::msg;
+  const char* domain_env = std::getenv("AVF_DOMAIN_ID");
+  dds::ParticipantOptions po;
+  po.domain_id = domain_env ? std::atoi(domain_env) : 0;
+  po.name = "fixture-e2e";
+  dds::Participant participant(po);
+
+  std::mutex m;
+  std::condition_variable cv;
+  std::map<std::uint64_t, msg::FixtureCommand> commands;
+  std::uint32_t telemetry_path_version = 0;
+  dds::Reader<msg::FixtureCommand> command_reader(participant, [&](const msg::FixtureCommand& c, const auto&) {
+    std::lock_guard lock(m);
+    commands[c.seq()] = c;
+    cv.notify_all();
+  });
+  dds::Reader<msg::FixtureState> state_reader(participant, [&](const msg::FixtureState& s, const auto&) {
+    std::lock_guard lock(m);
+    telemetry_path_version = s.path_version();
+  });
+  // Refusals of live parameter sets (the force checks below show they were not applied).
+  std::vector<std::string> refusals;
+  dds::Reader<msg::Diagnostic> diagnostic_reader(participant, [&](const msg::Diagnostic& d, const auto&) {
+    std::lock_guard lock(m);
+    if (d.code().to_string() == "parameters_rejected") refusals.push_back(d.message().to_string());
+  });
+  dds::Writer<msg::RobotState> state_writer(participant);
+  dds::Writer<msg::Path> path_writer(participant);
+
+  // A straight path along +x; tool axis +z: e_n = z, e_b = x * z = -y.
+  std::vector<avf::path::Path::Sample> samples;
+  for (int i = 0; i <= 1000; ++i) {
+    samples.push_back({i * 2e-4, Eigen::Vector3d(i * 2e-4, 0, 0), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ()});
+  }
+  const auto line = avf::path::Path::from_samples(samples, false);
+  msg::Path path_msg;
+  dds::path_to_msg(line, path_msg);
+  path_msg.path_id("line");
+  path_msg.version(1);
+
+  for (int i = 0; i < 500 && state_writer.matched_readers() == 0; ++i) std::this_thread::sleep_for(20ms);
+  check(state_writer.matched_readers() > 0, "fixture-controller subscribes to robot states");
+  path_writer.write(path_msg);
+
+  msg::RobotState st;
+  st.enabled(true);
+  std::uint64_t seq = 0;
+  std::int64_t stamp = 0;
+  auto send = [&](double x, double y, double z, bool enabled = true) {
+    st.seq(seq++);
+    stamp += 1'000'000;
+    st.stamp_ns(stamp);
+    st.tip_position({x, y, z});
+    st.tip_velocity({0, 0, 0});
+    st.enabled(enabled);
+    state_writer.write(st);
+    // Paced: the next state goes out once this one is answered (or after 50 ms), so the
+    // answered fraction below measures lost samples, not how far a loaded machine lets
+    // the controller fall behind a free-running 1 kHz publisher (a speed figure, not
+    // what this wiring test checks).
+    std::unique_lock lock(m);
+    cv.wait_for(lock, 50ms, [&] { return commands.count(seq - 1) > 0; });
+  };
+  // Until the controller has the path, it answers with zero force and path_version 0.
+  for (int i = 0; i < 3000; ++i) {
+    send(0.05, 0, 0);
+    std::lock_guard lock(m);
+    if (telemetry_path_version == 1) break;
+  }
+  check(telemetry_path_version == 1, "the latched path reaches the controller");
+
+  // The loop above engaged on the path; release the enable so the next state engages afresh.
+  for (int i = 0; i < 20; ++i) send(0.05, -0.0025, 0, false);
+  const std::uint64_t a0 = seq;
+  for (int i = 0; i < 200; ++i) send(0.05, -0.0025, 0);  // engage 1 mm outside: corridor widens, no force
+  const std::uint64_t b0 = seq;
+  for (int i = 0; i < 300; ++i) send(0.05, -0.0035, 0);  // 1 mm beyond the widened boundary
+  // Live parameters: revision 2 doubles k_b (3.0 N expected); revision 3 is invalid and
+  // must be rejected, keeping revision 2.
+  dds::Writer<msg::FixtureParameters> params_writer(participant);
+  msg::FixtureParameters live;
+  {
+    std::mutex pm;
+    std::condition_variable pcv;
+    bool have = false;
+    dds::Reader<msg::FixtureParameters> params_reader(participant, [&](const msg::FixtureParameters& p, const auto&) {
+      std::lock_guard l(pm);
+      if (!have) { live = p; have = true; pcv.notify_all(); }
+    });
+    std::unique_lock l(pm);
+    pcv.wait_for(l, 5s, [&] { return have; });
+    check(have && live.revision() == 1 && live.k_b() == 1500.0, "the controller latches its parameters (revision 1, k_b 1500)");
+  }
+  live.revision(2);
+  live.k_b(3000.0);
+  params_writer.write(live);
+  for (int i = 0; i < 300; ++i) send(0.05, -0.0035, 0);
+  const std::uint64_t p0 = seq;
+  live.revision(3);
+  live.k_b(-1.0);
+  params_writer.write(live);
+  for (int i = 0; i < 100; ++i) send(0.05, -0.0035, 0);
+  // Live sets are held to the configuration's bounds (issue 14, defect 5): a 100 N
+  // saturation (revision 4) and a 1 m corridor (revision 5, which would null the force
+  // checked below) are refused with the key and the reason.
+  live.revision(4);
+  live.k_b(3000.0);
+  live.f_max(100.0);
+  params_writer.write(live);
+  for (int i = 0; i < 100; ++i) send(0.05, -0.0035, 0);
+  live.revision(5);
+  live.f_max(10.0);
+  live.delta_bar_b(1.0);
+  params_writer.write(live);
+  for (int i = 0; i < 100; ++i) send(0.05, -0.0035, 0);
+  const std::uint64_t c0 = seq;
+  for (int i = 0; i < 50; ++i) send(std::nan(""), 0, 0);  // invalid state
+  const std::uint64_t d0 = seq;
+  for (int i = 0; i < 50; ++i) send(0.05, -0.01, 0, false);  // operator enable released
+  const std::uint64_t end = seq;
+
+  {
+    std::unique_lock lock(m);
+    cv.wait_for(lock, 3s, [&] { return commands.count(end - 1) > 0; });
+  }
+  std::lock_guard lock(m);
+  std::size_t answered = 0, mismatched = 0;
+  for (std::uint64_t q = a0; q < end; ++q) {
+    auto it = commands.find(q);
+    if (it == commands.end()) continue;
+    ++answered;
+    if (it->second.stamp_ns() != static_cast<std::int64_t>((q + 1) * 1'000'000)) ++mismatched;
+  }
+  const double ratio = static_cast<double>(answered) / static_cast<double>(end - a0);
+  std::cout << "answered " << answered << " of " << end - a0 << " states (" << 100 * ratio << " %)\n";
+  check(ratio >= 0.98, "at least 98% of the robot states answered (best-effort QoS)");
+  check(mismatched == 0, "every command echoes the seq and stamp of the state it answers");
+
+  auto force_at = [&](std::uint64_t q) -> const msg::FixtureCommand* {
+    auto it = commands.find(q);
+    return it == commands.end() ? nullptr : &it->second;
+  };
+  double worst_a = 0;
+  for (std::uint64_t q = a0; q < b0; ++q) {
+    if (auto* c = force_at(q)) worst_a = std::max(worst_a, std::hypot(c->f_ve()[0], c->f_ve()[1], c->f_ve()[2]));
+  }
+  check(worst_a < 1e-9, "engaging outside the corridor gives no force (max " + std::to_string(worst_a) + " N)");
+  // Phase B after the rate limit settled: the spring pulls back along -e_b = +y with
+  // k_b * 1 mm (configured k_b = 1500 N/m) = 1.5 N.
+  std::size_t good_b = 0, seen_b = 0;
+  for (std::uint64_t q = b0 + 50; q < b0 + 300; ++q) {
+    if (auto* c = force_at(q)) {
+      ++seen_b;
+      good_b += std::abs(c->f_ve()[1] - 1.5) < 1e-6 && std::abs(c->f_ve()[0]) < 1e-9 &&
+                std::abs(c->f_ve()[2]) < 1e-9 && c->engaged() && c->path_version() == 1;
+    }
+  }
+  check(seen_b > 0 && good_b == seen_b, "1 mm beyond the corridor: f_ve = (0, 1.5, 0) N, engaged (" +
+                                            std::to_string(good_b) + "/" + std::to_string(seen_b) + ")");
+  std::size_t good_p = 0, seen_p = 0;
+  for (std::uint64_t q = p0 - 50; q < c0; ++q) {
+    if (auto* c = force_at(q)) { ++seen_p; good_p += std::abs(c->f_ve()[1] - 3.0) < 1e-6; }
+  }
+  check(seen_p > 0 && good_p == seen_p, "live k_b = 3000 applied (f = 3.0 N) and the invalid revision 3 ignored (" +
+                                            std::to_string(good_p) + "/" + std::to_string(seen_p) + ")");
+  auto refused = [&](const std::string& text) {
+    for (const auto& r : refusals) {
+      if (r.find(text) != std::string::npos) return true;
+    }
+    return false;
+  };
+  check(refused("revision 4 rejected, keeping 2: f_ve_max (field f_max): value 100 is out of range (0, 20]"),
+        "a live f_max of 100 N is refused with the key and the reason");
+  check(refused("revision 5 rejected, keeping 2: delta_bar_b: value 1 is out of range (0, 0.1]"),
+        "a live corridor of 1 m is refused with the key and the reason");
+  std::size_t zero_c = 0, seen_c = 0;
+  for (std::uint64_t q = c0; q < d0; ++q) {
+    if (auto* c = force_at(q)) { ++seen_c; zero_c += c->f_ve()[1] == 0.0 && !c->engaged(); }
+  }
+  check(seen_c > 0 && zero_c == seen_c, "a non-finite state is answered with zero force");
+  std::size_t zero_d = 0, seen_d = 0;
+  for (std::uint64_t q = d0 + 20; q < end; ++q) {
+    if (auto* c = force_at(q)) { ++seen_d; zero_d += std::abs(c->f_ve()[1]) < 1e-12 && !c->engaged(); }
+  }
+  check(seen_d > 0 && zero_d == seen_d, "operator enable released: no force");
+  std::cout << (failures == 0 ? 1 : 0) << " passed, " << (failures == 0 ? 0 : 1) << " failed\n";
+  return failures == 0 ? 0 : 1;
+}
