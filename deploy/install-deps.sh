@@ -24,6 +24,8 @@ packages=(
   procps psmisc
   # JSON checks in the wiring tests
   python3
+  # the fuzz targets (deploy/run-fuzz.sh): clang with libFuzzer and the sanitizer runtimes
+  clang libclang-rt-14-dev
 )
 
 if [ "$(id -u)" -ne 0 ]; then

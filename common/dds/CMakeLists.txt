@@ -4,4 +4,5 @@
 # for experiment-logger.
 avf_lib(dds
   SOURCES src/participant.cpp src/service.cpp src/path_msg.cpp src/fixture_msg.cpp src/session_msg.cpp src/emg_msg.cpp
+          src/command_responder.cpp
   PUBLIC avf_fixture avf_path avf_logger avf_emg avf_core avf_msgs spdlog::spdlog PkgConfig::SYSTEMD Threads::Threads)

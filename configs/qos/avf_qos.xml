@@ -68,14 +68,17 @@
     </data_reader>
 
     <!-- stream: EMG frames, activation, pedal, console commands. Every sample counts
-         (the moving average and the clutch need them all): reliable, about a second
-         of history at 200 Hz. -->
+         (the moving average and the clutch need them all): reliable, 2.56 s of
+         history at 100 Hz. The writer is transient-local so that a restarted
+         experiment-logger (whose readers of the topics with a seq ask for it) gets what
+         was published while it was down, up to that history; every other reader is
+         volatile and gets nothing old (docs/logger.md, "Restart", sizes the memory). -->
     <data_writer profile_name="stream">
       <times><heartbeatPeriod><sec>0</sec><nanosec>200000000</nanosec></heartbeatPeriod></times>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>256</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>1000000</nanosec></max_blocking_time></reliability>
-        <durability><kind>VOLATILE</kind></durability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>

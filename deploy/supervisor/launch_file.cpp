@@ -48,6 +48,15 @@ class Problems {
   std::vector<std::string> list_;
 };
 
+// JSON allows "\u0000" in a string; execve would silently cut an argument, the
+// executable or a variable there, so such a value is refused (true: it was).
+bool reject_nul(const std::string& value, const std::string& path, Problems& problems) {
+  if (value.find('\0') == std::string::npos) return false;
+  problems.add(path, "holds a NUL character (\\u0000), which would cut the value short when "
+                     "the process starts");
+  return true;
+}
+
 void check_known_keys(const json& object, const std::set<std::string_view>& known,
                       const std::string& path, Problems& problems) {
   for (const auto& [key, value] : object.items()) {
@@ -150,6 +159,7 @@ void read_environment(const json& object, const char* key, const std::string& pa
                                    " (write numbers as strings: \"42\")");
       continue;
     }
+    if (reject_nul(value.get<std::string>(), entry_path, problems)) continue;
     out[name] = substitute(value.get<std::string>(), context, entry_path, problems);
   }
 }
@@ -177,7 +187,7 @@ ProcessSpec read_process(const json& entry, const std::string& path, const Launc
     problems.add(path + ".executable", "expected a string, got " + type_name(*it));
   } else if (it->get<std::string>().empty()) {
     problems.add(path + ".executable", "must not be empty");
-  } else {
+  } else if (!reject_nul(it->get<std::string>(), path + ".executable", problems)) {
     process.executable =
         substitute(it->get<std::string>(), context, path + ".executable", problems);
   }
@@ -193,6 +203,7 @@ ProcessSpec read_process(const json& entry, const std::string& path, const Launc
           problems.add(arg_path, "expected a string, got " + type_name(arg));
           continue;
         }
+        if (reject_nul(arg.get<std::string>(), arg_path, problems)) continue;
         process.args.push_back(substitute(arg.get<std::string>(), context, arg_path, problems));
       }
     }
@@ -229,8 +240,9 @@ std::pair<LaunchSpec, std::vector<std::string>> parse_all(std::string_view text,
   try {
     root = json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/true,
                        /*ignore_comments=*/false);
-  } catch (const json::parse_error& error) {
-    // nlohmann's message carries line and column; drop its "[json.exception...]" tag.
+  } catch (const json::exception& error) {
+    // parse_error, or out_of_range for a number beyond a double (1e400). nlohmann's
+    // message carries line and column or the number; drop its "[json.exception...]" tag.
     std::string message = error.what();
     if (const auto tag_end = message.find("] ");
         message.rfind("[json.exception", 0) == 0 && tag_end != std::string::npos) {

@@ -11,6 +11,7 @@
 
 #include "avf/dds/log_reader.hpp"
 #include "avf/dds/msg_rows.hpp"
+#include "avf/dds/command_responder.hpp"
 #include "avf/dds/service.hpp"
 #include "avf/dds/session_msg.hpp"
 #include "avf/logger/session_control.hpp"
@@ -91,21 +92,41 @@ class ExperimentLogger {
   ExperimentLogger(ServiceContext& ctx, const Params& p)
       : ctx_(ctx), core_(open_core(ctx, p)),
         references_(p.tasks_dir, logger::reference_source_from_string(p.reference)),
-        state_writer_(ctx.participant()), reply_writer_(ctx.participant()) {
+        state_writer_(ctx.participant()),
+        responder_(
+            ctx.participant(), "experiment-logger",
+            {msg::COMMAND_SESSION_START, msg::COMMAND_SESSION_STOP, msg::COMMAND_TRIAL_START, msg::COMMAND_TRIAL_STOP},
+            [this](const msg::SessionCommand& c) { return on_command(c); },
+            [this](const msg::SessionCommand&, const std::string& why) {
+              ctx_.diagnostic(msg::DIAG_WARN, "command_refused", why);
+            },
+            {.answer_unowned = true}) {
     if (!core_->resume_note().empty()) ctx_.diagnostic(msg::DIAG_WARN, "logger_resumed", core_->resume_note());
     publish_state();
   }
+
+  // DDS listener threads: a writer matched or lost (a publisher's outage, docs/logger.md),
+  // or one that offers less durability than the reader asks (not recorded: say so).
+  void on_writer(std::uint32_t table, std::uint64_t writer, bool matched, bool incompatible) {
+    if (!incompatible) {
+      core_->writer_event(table, writer, matched);
+      return;
+    }
+    const auto& t = core_->tables()[table];
+    ctx_.diagnostic(msg::DIAG_WARN, "logger_qos_incompatible",
+                    "a writer of " + t.topic + " offers a QoS the logger's reader cannot match (QoS policy id " +
+                    std::to_string(writer) + (writer == 2 ? ": durability, the logger asks TRANSIENT_LOCAL" : "") +
+                    "): its samples are not recorded in table " + t.name +
+                    "; publish with the shipped profiles file configs/qos/avf_qos.xml");
+  }
+  // Topics with a seq ask for the writers' history (a restart loses less; the sequence
+  // numbers drop what the database already holds).
+  bool durable(std::uint32_t table) const { return core_->tables()[table].seq_column >= 0; }
 
   // DDS listener threads: every sample becomes a row of its topic's table.
   template <class T>
   void on_sample(std::uint32_t table, const T& sample, const fdds::SampleInfo& info) {
     core_->push(dds::to_row(sample, table, core_->tables()[table].columns.size(), info));
-    if constexpr (std::is_same_v<T, msg::SessionCommand>) {
-      if (auto c = dds::logger_command_from_msg(sample)) {
-        std::lock_guard lock(commands_mutex_);
-        commands_.push_back({sample.command_id(), std::move(*c)});
-      }
-    }
     if constexpr (std::is_same_v<T, msg::Path>) {
       std::lock_guard lock(path_mutex_);
       path_msg_ = sample;
@@ -128,6 +149,15 @@ class ExperimentLogger {
 
   std::string status() const { return logger::status_line(core_->status(), core_->stats()); }
 
+  // The responder's listener thread: a session or trial command, carried out by poll().
+  std::optional<dds::CommandResponder::Answer> on_command(const msg::SessionCommand& sample) {
+    auto c = dds::logger_command_from_msg(sample);
+    if (!c) return dds::CommandResponder::Answer{false, "not a session or trial command"};
+    std::lock_guard lock(commands_mutex_);
+    commands_.push_back({sample.command_id(), std::move(*c)});
+    return std::nullopt;
+  }
+
  private:
   struct Pending {
     std::uint64_t command_id;
@@ -147,7 +177,7 @@ class ExperimentLogger {
     if (r.ok) ctx_.log().info("{}", r.message);
     else ctx_.diagnostic(msg::DIAG_WARN, "logger_command_refused", r.message);
     publish_state();
-    reply_writer_.write(dds::reply_to(c.command_id, "experiment-logger", r.ok, r.message));
+    responder_.reply(c.command_id, r.ok, r.message);
   }
 
   void publish_state() {
@@ -159,9 +189,11 @@ class ExperimentLogger {
   std::unique_ptr<logger::SessionLogger> core_;
   logger::TrialReferences references_;  // main thread only
   dds::Writer<msg::SessionState> state_writer_;
-  dds::Writer<msg::CommandReply> reply_writer_;
   std::mutex commands_mutex_;
   std::deque<Pending> commands_;
+  // Answers session and trial commands, and refuses what no service owns. Last: its
+  // listener uses the queue above.
+  dds::CommandResponder responder_;
   std::int64_t commands_handled_ = 0;  // main thread only
   msg::SessionState state_msg_;
   std::mutex path_mutex_;
@@ -176,7 +208,12 @@ void run(ServiceContext& ctx, Params& p) {
     dds::with_topic_type(t.name, [&]<class T>() {
       readers.push_back(std::make_shared<dds::LogReader<T>>(
           ctx.participant(), static_cast<std::int32_t>(p.control_history_depth),
-          [&logger, table](const T& sample, const fdds::SampleInfo& info) { logger.on_sample(table, sample, info); }));
+          [&logger, table](const T& sample, const fdds::SampleInfo& info) { logger.on_sample(table, sample, info); },
+          [&logger, table](std::uint64_t writer, typename dds::LogReader<T>::WriterChange c) {
+            logger.on_writer(table, writer, c == dds::LogReader<T>::WriterChange::kMatched,
+                             c == dds::LogReader<T>::WriterChange::kIncompatible);
+          },
+          logger.durable(table)));
     });
     ++table;
   }

@@ -6,23 +6,30 @@
 //                         with the state's seq and queues the telemetry (dropped and
 //                         counted when full); never allocates, locks, logs, throws or frees;
 //   fc-telemetry          normal priority: writes FixtureState, frees released paths;
-//   other listeners       build paths and check live parameters, then hand them over.
+//   other listeners       build paths and check live parameter requests against the
+//                         bounds and the robot's force budget (fixture::LiveParameters),
+//                         answer them (CommandReply), then hand them over.
 #include <pthread.h>
 
+#include <cmath>
 #include <thread>
 
 #include "avf/core/latest.hpp"
 #include "avf/core/mailbox.hpp"
+#include "avf/dds/command_responder.hpp"
 #include "avf/dds/fixture_msg.hpp"
 #include "avf/dds/path_msg.hpp"
 #include "avf/dds/service.hpp"
 #include "avf/dds/session_msg.hpp"
 #include "avf/fixture/controller_params.hpp"
+#include "avf/fixture/live_parameters.hpp"
 #include "avf/fixture/path_handoff.hpp"
 #include "avf/fixture/telemetry_queue.hpp"
 
 namespace avf {
 namespace {
+
+namespace fdds = eprosima::fastdds::dds;
 
 struct ActivationBox {
   double gamma = 0;
@@ -37,7 +44,7 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
   dds::Writer<msg::FixtureCommand> command_writer(ctx.participant());
   dds::Writer<msg::FixtureState> state_writer(ctx.participant());
   dds::Writer<msg::FixtureParameters> parameter_writer(ctx.participant());
-  dds::Writer<msg::CommandReply> reply_writer(ctx.participant());
+  dds::Writer<msg::CommandReply> reply_writer(ctx.participant());  // answers to parameter requests
   auto& answered = ctx.counter("commands_sent");
   auto& states_skipped = ctx.counter("states_skipped");
   auto& telemetry_dropped = ctx.counter("telemetry_dropped");
@@ -46,8 +53,14 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
   auto& params_rejected = ctx.counter("parameters_rejected");
   auto& inputs_rejected = ctx.counter("states_rejected");
 
+  // The set in force: the configuration's, or the one a restart resumes from the state file.
+  std::mutex params_mutex;
+  fixture::LiveParameters live(p.fixture);
+  if (const auto note = live.resume(p.state_file); !note.empty()) ctx.log().info("{}", note);
   fixture::VirtualFixture vf;
-  vf.configure(p.fixture);  // bounds already checked with the file
+  vf.configure(live.in_force());  // bounds checked with the file or on resume
+  // false while the set in force exceeds the robot's budget: no force is rendered.
+  std::atomic<bool> within_budget{true};
 
   Mailbox<dds::RobotStateSample> robot_states;
   fixture::PathHandoff paths;
@@ -55,9 +68,8 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
   Latest<fixture::FixtureParams> params_box;
   auto telemetry = std::make_unique<TelemetryQueue>();
   std::atomic<bool> fixture_on{p.enabled_at_start};
-  std::uint32_t applied_revision = 1;
   msg::FixtureParameters params_msg;
-  dds::params_to_msg(p.fixture, applied_revision, params_msg);
+  dds::params_to_msg(live.in_force(), live.revision(), params_msg);
   parameter_writer.write(params_msg);  // latched: shows every reader what is in force
   const auto activation_timeout_ns = static_cast<std::int64_t>(p.activation_timeout_s * 1e9);
 
@@ -90,7 +102,9 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
       if (params_box.try_take(next, params_seen) && !vf.try_configure(next)) params_rejected.fetch_add(1);
       const bool fresh = monotonic_ns() - activation.received_ns < activation_timeout_ns;
       dds::to_input(state, fresh ? activation.gamma : 0.0, fresh && activation.clutch_open,
-                    fixture_on.load(std::memory_order_relaxed) && (!p.require_robot_enable || state.enabled), in);
+                    fixture_on.load(std::memory_order_relaxed) && within_budget.load(std::memory_order_relaxed) &&
+                        (!p.require_robot_enable || state.enabled),
+                    in);
       vf.update(in, tick.out);
       if (tick.out.input_rejected) inputs_rejected.fetch_add(1, std::memory_order_relaxed);
       dds::to_msg(tick.out, state.stamp_ns, state.seq, path.label.version, command);
@@ -158,38 +172,90 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
       ctx.participant(), [&](const msg::Activation& a, const auto&) {
         activation_box.put({a.gamma(), a.clutch_open() && !a.stale(), monotonic_ns()});
       });
-  std::mutex params_mutex;
-  fixture::FixtureParams live = p.fixture;
+  // Applies an accepted outcome: the control thread takes the set, every reader sees it.
+  // Called with params_mutex held.
+  auto put_in_force = [&] {
+    params_box.put(live.in_force());
+    within_budget.store(live.renders());
+    dds::params_to_msg(live.in_force(), live.revision(), params_msg);
+    parameter_writer.write(params_msg);
+    if (p.state_file.empty()) return;
+    try {
+      live.save(p.state_file);
+    } catch (const std::exception& e) {
+      ctx.diagnostic(msg::DIAG_WARN, "parameters_not_saved", e.what());
+    }
+  };
+  auto refused = [&](const std::string& text) {
+    params_rejected.fetch_add(1);
+    ctx.diagnostic(msg::DIAG_ERROR, "parameters_rejected", text);
+  };
+  dds::Reader<msg::ForceBudget> budget_reader(ctx.participant(), [&](const msg::ForceBudget& m, const auto&) {
+    std::lock_guard lock(params_mutex);
+    const auto o = live.set_budget(dds::budget_from_msg(m));
+    within_budget.store(live.renders());
+    const std::string text = dds::outcome_text(o.message, o.issues);
+    if (o.ok) ctx.log().info("force budget: |f_ve| <= {} N, k <= {:.0f} N/m, d <= {:.0f} N*s/m: {}", m.f_ve_limit(),
+                             m.k_max(), m.d_max(), text);
+    else ctx.diagnostic(msg::DIAG_ERROR, "parameters_exceed_budget", text);
+  });
+  dds::ReplyCache parameter_requests;
+  const auto own_writer = parameter_writer.raw().get_instance_handle();
   dds::Reader<msg::FixtureParameters> parameter_reader(
-      ctx.participant(), [&](const msg::FixtureParameters& m, const auto&) {
-        std::lock_guard lock(params_mutex);
-        auto d = dds::decide_live_params(m, applied_revision, live);
-        if (d.action == dds::LiveParamsDecision::Action::kIgnore) return;
-        if (d.action == dds::LiveParamsDecision::Action::kRefuse) {
-          params_rejected.fetch_add(1);
-          ctx.diagnostic(msg::DIAG_ERROR, "parameters_rejected", d.reason);
+      ctx.participant(), [&](const msg::FixtureParameters& m, const fdds::SampleInfo& info) {
+        if (info.publication_handle == own_writer) return;  // our own set in force
+        if (m.request_id() == 0) {
+          refused("a parameter set without request_id was ignored (revision " + std::to_string(m.revision()) +
+                  "): a request carries a request_id and gets a reply (docs/topics.md)");
           return;
         }
-        live = d.params;
-        applied_revision = m.revision();
-        params_box.put(live);
-        dds::params_to_msg(live, applied_revision, params_msg);
-        parameter_writer.write(params_msg);
-        ctx.log().info("parameters revision {} applied", applied_revision);
+        msg::CommandReply earlier;
+        switch (parameter_requests.begin(m.request_id(), &earlier)) {
+          case dds::ReplyCache::Seen::kAnswered: reply_writer.write(earlier); return;  // a retry
+          case dds::ReplyCache::Seen::kPending: return;
+          case dds::ReplyCache::Seen::kNew: break;
+        }
+        std::lock_guard lock(params_mutex);
+        const auto o = live.request(dds::params_from_msg(m, live.in_force()), m.revision());
+        const std::string text = dds::outcome_text(o.message, o.issues);
+        if (o.ok) {
+          put_in_force();
+          ctx.log().info("parameters {} (from {})", text, m.requester().to_string());
+        } else {
+          refused(text);
+        }
+        const auto reply = dds::reply_to(m.request_id(), "fixture-controller", o.ok, text);
+        parameter_requests.answer(reply);
+        reply_writer.write(reply);
       });
-  dds::Reader<msg::SessionCommand> command_reader(
-      ctx.participant(), [&](const msg::SessionCommand& c, const auto&) {
-        if (c.kind() != msg::COMMAND_FIXTURE_ENABLE) return;
+  dds::CommandResponder commands(
+      ctx.participant(), "fixture-controller", {msg::COMMAND_FIXTURE_ENABLE, msg::COMMAND_PARAMETERS_RESET},
+      [&](const msg::SessionCommand& c) -> std::optional<dds::CommandResponder::Answer> {
+        if (c.kind() == msg::COMMAND_PARAMETERS_RESET) {
+          std::lock_guard lock(params_mutex);
+          const auto o = live.reset();
+          const std::string text = dds::outcome_text(o.message, o.issues);
+          if (o.ok) put_in_force(); else refused(text);
+          return dds::CommandResponder::Answer{o.ok, "parameters reset to the configuration: " + text};
+        }
+        if (!std::isfinite(c.value()) || (c.value() != 0.0 && c.value() != 1.0)) {
+          return dds::CommandResponder::Answer{false, "fixture-enable takes value 1 (on) or 0 (off), got " +
+                                                          std::to_string(c.value())};
+        }
         fixture_on.store(c.value() != 0.0);
         const char* text = c.value() != 0.0 ? "fixture on" : "fixture off";
-        reply_writer.write(dds::reply_to(c.command_id(), "fixture-controller", true, text));
         ctx.log().info("{}", text);
-      });
+        return dds::CommandResponder::Answer{true, text};
+      },
+      [&](const msg::SessionCommand&, const std::string& why) { ctx.diagnostic(msg::DIAG_WARN, "command_refused", why); });
 
   ctx.ready(status);
   while (ctx.wait_for_stop(std::chrono::milliseconds(200))) {
     std::lock_guard lock(status_mutex);
-    ctx.set_state(msg::PROCESS_RUNNING, (fixture_on ? "" : "fixture off; ") + status);
+    const bool budget_ok = within_budget.load();
+    ctx.set_state(budget_ok ? msg::PROCESS_RUNNING : msg::PROCESS_DEGRADED,
+                  (budget_ok ? "" : "parameters exceed the force budget: no force; ") +
+                      std::string(fixture_on ? "" : "fixture off; ") + status);
   }
 }
 

@@ -5,6 +5,7 @@
 // stream by avf::emg::CalibrationSession, persisted to the configured file and published
 // latched, so a restarted estimator resumes with it. Until a calibration exists the
 // clutch stays closed. The messages are converted by avf/dds/emg_msg.hpp.
+#include "avf/dds/command_responder.hpp"
 #include "avf/dds/emg_msg.hpp"
 #include "avf/dds/service.hpp"
 #include "avf/dds/session_msg.hpp"
@@ -25,7 +26,6 @@ struct Params {
 void run(ServiceContext& ctx, Params& p) {
   dds::Writer<msg::Activation> activation_writer(ctx.participant());
   dds::Writer<msg::Calibration> calibration_writer(ctx.participant());
-  dds::Writer<msg::CommandReply> reply_writer(ctx.participant());
   auto& frames = ctx.counter("emg_frames_received");
   auto& transitions = ctx.counter("clutch_transitions");
   auto& lost = ctx.counter("emg_samples_lost");
@@ -61,8 +61,24 @@ void run(ServiceContext& ctx, Params& p) {
     activation_writer.write(act);
     transitions.store(static_cast<std::int64_t>(out.clutch_transitions), std::memory_order_relaxed);
   };
+  // A calibration is answered when its recording ends (the frame listener), a refusal at once.
+  dds::CommandResponder commands(
+      ctx.participant(), "intent-estimator", {msg::COMMAND_EMG_CALIBRATE_REST, msg::COMMAND_EMG_CALIBRATE_MVC},
+      [&](const msg::SessionCommand& c) -> std::optional<dds::CommandResponder::Answer> {
+        const bool rest = c.kind() == msg::COMMAND_EMG_CALIBRATE_REST;
+        std::lock_guard lock(mutex);
+        using Kind = emg::CalibrationRecorder::Kind;
+        if (const auto refusal = calibration.start(rest ? Kind::kRest : Kind::kMvc, c.value(), c.subject().to_string())) {
+          ctx.log().warn("{}", *refusal);
+          return dds::CommandResponder::Answer{false, *refusal};
+        }
+        pending_id = c.command_id();
+        ctx.log().info("recording {} for {} s", rest ? "rest" : "MVC", c.value());
+        return std::nullopt;
+      },
+      [&](const msg::SessionCommand&, const std::string& why) { ctx.diagnostic(msg::DIAG_WARN, "command_refused", why); });
   auto reply = [&](std::uint64_t command_id, bool ok, const std::string& text) {
-    reply_writer.write(dds::reply_to(command_id, "intent-estimator", ok, text));
+    commands.reply(command_id, ok, text);
     (ok ? ctx.log().info("{}", text) : ctx.log().warn("{}", text));
   };
 
@@ -81,19 +97,6 @@ void run(ServiceContext& ctx, Params& p) {
     }
     publish(f.stamp_ns());
   });
-  dds::Reader<msg::SessionCommand> command_reader(ctx.participant(), [&](const msg::SessionCommand& c, const auto&) {
-    if (c.kind() != msg::COMMAND_EMG_CALIBRATE_REST && c.kind() != msg::COMMAND_EMG_CALIBRATE_MVC) return;
-    const bool rest = c.kind() == msg::COMMAND_EMG_CALIBRATE_REST;
-    std::lock_guard lock(mutex);
-    using Kind = emg::CalibrationRecorder::Kind;
-    if (const auto refusal = calibration.start(rest ? Kind::kRest : Kind::kMvc, c.value(), c.subject().to_string())) {
-      reply(c.command_id(), false, *refusal);
-      return;
-    }
-    pending_id = c.command_id();
-    ctx.log().info("recording {} for {} s", rest ? "rest" : "MVC", c.value());
-  });
-
   ctx.ready(processor.calibrated() ? "calibrated" : "no calibration: clutch closed");
   while (ctx.wait_for_stop(std::chrono::milliseconds(20))) {
     std::lock_guard lock(mutex);

@@ -6,6 +6,7 @@
 //               (avf::emg::MyoSerialSource: MyoLink over SerialPort on its own thread)
 // A thin shell around avf::emg::EmgBridge (source selection, clocks); the messages are
 // converted by avf/dds/emg_msg.hpp. One loop thread polls the source.
+#include "avf/core/escape.hpp"
 #include "avf/core/latest.hpp"
 #include "avf/dds/emg_msg.hpp"
 #include "avf/dds/service.hpp"
@@ -30,6 +31,13 @@ void run(ServiceContext& ctx, Params& p) {
       ctx.participant(), [&](const msg::MuscleDrive& d, const auto&) { drive.put(d); });
   auto& sent = ctx.counter("samples_sent");
   auto& lost = ctx.counter("samples_lost");
+  // Garbage from the serial port (a wrong device or baud rate): counted in the heartbeat,
+  // and a warning at most every 10 s once 64 more bytes or packets came (the partial
+  // packet a port opened mid-stream begins with is not worth one).
+  auto& discarded = ctx.counter("serial_bytes_discarded");
+  auto& malformed = ctx.counter("serial_packets_malformed");
+  std::uint64_t garbage_warned = 0;
+  std::int64_t last_garbage_warning = monotonic_ns() - 10'000'000'000;
 
   emg::EmgBridge bridge;
   try {
@@ -69,6 +77,16 @@ void run(ServiceContext& ctx, Params& p) {
     if (now >= next_status) {
       next_status = now + 1'000'000'000;
       const auto st = bridge.status();
+      discarded.store(static_cast<std::int64_t>(st.source.rx_bytes_discarded), std::memory_order_relaxed);
+      malformed.store(static_cast<std::int64_t>(st.source.rx_packets_malformed), std::memory_order_relaxed);
+      const std::uint64_t garbage = st.source.rx_bytes_discarded + st.source.rx_packets_malformed;
+      if (garbage >= garbage_warned + 64 && now - last_garbage_warning >= 10'000'000'000) {
+        ctx.log().warn("myo: {} bytes discarded and {} malformed packets from {} so far (+{} since the last report): "
+                       "is it a BLED112 dongle at {} baud?", st.source.rx_bytes_discarded,
+                       st.source.rx_packets_malformed, escaped(bp.myo_port, 120), garbage - garbage_warned, bp.myo_baud);
+        garbage_warned = garbage;
+        last_garbage_warning = now;
+      }
       dds::status_to_msg(st, status);
       if (st.myo) ctx.set_state(st.source.connected ? msg::PROCESS_RUNNING : msg::PROCESS_DEGRADED, "myo: " + st.detail);
       status_writer.write(status);

@@ -4,6 +4,7 @@
 // command listener (never in a control loop: no 1 kHz loop lives here). The messages
 // are converted by avf/dds/path_msg.hpp.
 #include "avf/dds/path_msg.hpp"
+#include "avf/dds/command_responder.hpp"
 #include "avf/dds/service.hpp"
 #include "avf/dds/session_msg.hpp"
 #include "avf/path/path_server_core.hpp"
@@ -58,8 +59,7 @@ class PathServer {
       : ctx_(ctx),
         core_(p.options()),
         path_writer_(ctx.participant()),
-        index_writer_(ctx.participant()),
-        reply_writer_(ctx.participant()) {
+        index_writer_(ctx.participant()) {
     for (const auto& b : core_.broken()) ctx_.diagnostic(msg::DIAG_WARN, "library_file_broken", b);
     if (const auto r = core_.add_default_task_if_idle()) {
       if (r->ok) ctx_.log().info("{}", r->message);
@@ -82,15 +82,16 @@ class PathServer {
     else ctx_.diagnostic(msg::DIAG_WARN, "path_pedal_refused", r->message);
   }
 
-  void on_command(const msg::SessionCommand& c) {
+  // The responder's listener thread: carries out one path command, answers it.
+  dds::CommandResponder::Answer on_command(const msg::SessionCommand& c) {
     const auto command = dds::library_command_from_msg(c);
-    if (!command) return;  // not ours
+    if (!command) return {false, "not a path command"};  // the responder passes only path kinds
     const auto r = core_.handle(*command);
     if (!r.ok) ctx_.diagnostic(msg::DIAG_WARN, "path_command_refused", r.message);
     if (r.active_changed) publish_active();
     publish_index();
-    reply_writer_.write(dds::reply_to(c.command_id(), "path-server", r.ok, r.message));
     if (r.ok) ctx_.log().info("{}", r.message);
+    return {r.ok, r.message};
   }
 
   std::string status() const { return core_.status(); }
@@ -115,7 +116,6 @@ class PathServer {
   path::PathServerCore core_;
   dds::Writer<msg::Path> path_writer_;
   dds::Writer<msg::PathLibraryIndex> index_writer_;
-  dds::Writer<msg::CommandReply> reply_writer_;
 };
 
 void run(ServiceContext& ctx, Params& p) {
@@ -133,10 +133,15 @@ void run(ServiceContext& ctx, Params& p) {
   });
   dds::Reader<msg::Pedal> pedal_reader(ctx.participant(),
                                        [&](const msg::Pedal& m, const auto&) { server->on_pedal(m); });
-  dds::Reader<msg::SessionCommand> command_reader(ctx.participant(), [&](const msg::SessionCommand& c, const auto&) {
-    commands.fetch_add(1);
-    server->on_command(c);
-  });
+  dds::CommandResponder command_responder(
+      ctx.participant(), "path-server",
+      {msg::COMMAND_PATH_RECORD_START, msg::COMMAND_PATH_RECORD_STOP, msg::COMMAND_PATH_SELECT,
+       msg::COMMAND_PATH_DELETE, msg::COMMAND_PATH_IMPORT},
+      [&](const msg::SessionCommand& c) -> std::optional<dds::CommandResponder::Answer> {
+        commands.fetch_add(1);
+        return server->on_command(c);
+      },
+      [&](const msg::SessionCommand&, const std::string& why) { ctx.diagnostic(msg::DIAG_WARN, "command_refused", why); });
   ctx.ready(server->status());
   while (ctx.wait_for_stop(std::chrono::milliseconds(250))) ctx.set_state(msg::PROCESS_RUNNING, server->status());
 }

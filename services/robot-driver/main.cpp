@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "avf/core/mailbox.hpp"
+#include "avf/dds/command_responder.hpp"
 #include "avf/dds/service.hpp"
 #include "avf/dds/types.hpp"
 #include "avf/robot/mode_signal.hpp"
@@ -46,6 +47,13 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
   driver.configure(p.driver, *backend);
   const std::string why = driver.start();
   if (!why.empty()) throw std::runtime_error("robot-driver cannot start: " + why);
+  // The force budget every fixture command must keep (docs/fixture.md, "One force budget").
+  const double tip_mass = robot::tip_mass_min(driver.kinematics());
+  if (!std::isfinite(tip_mass) || tip_mass <= 0) {
+    throw std::runtime_error("robot-driver cannot start: the model's inertia at the start pose gives no finite "
+                             "effective mass at the tool tip (singular mass matrix)");
+  }
+  const robot::ForceBudget budget = robot::force_budget(p.driver, tip_mass);
   const bool lockstep = p.lockstep(), simulation = p.backend == "sim";
   ctx.log().info("backend {}, clock {}, period {} ms, enable {}, trocar ({:.3f}, {:.3f}, {:.3f}) m", p.backend,
                  p.clock, 1e3 * p.driver.period_s, p.enable_source, driver.trocar_point().x(),
@@ -80,25 +88,35 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
   dds::Reader<msg::Pedal> pedal_reader(ctx.participant(), [&](const msg::Pedal& m, const auto&) {
     pedal.put(to_sample(m, monotonic_ns()));
   });
-  dds::Writer<msg::CommandReply> reply_writer(ctx.participant());
-  dds::Reader<msg::SessionCommand> command_reader(ctx.participant(), [&](const msg::SessionCommand& c, const auto&) {
-    if (c.kind() == msg::COMMAND_SIM_RESET_ROBOT && (c.target().size() == 0 || c.target() == "robot-driver"))
-      reset.request(c.command_id());
-  });
+  dds::Writer<msg::ForceBudget> budget_writer(ctx.participant());
+  budget_writer.write(budget_to_msg(budget, wall_clock_ns()));  // latched
+  ctx.log().info("force budget: |f_ve| <= {} N, rate <= {} N/s, reject above {} N; tip mass >= {:.3f} kg, so "
+                 "k <= {:.0f} N/m and d <= {:.0f} N*s/m at {} ms",
+                 budget.f_ve_limit, budget.f_ve_rate_limit, budget.f_ve_reject, budget.tip_mass_min, budget.k_max,
+                 budget.d_max, 1e3 * budget.period_s);
+  // The reset is carried out by the control loop; the service thread answers it.
+  dds::CommandResponder command_responder(
+      ctx.participant(), "robot-driver", {msg::COMMAND_SIM_RESET_ROBOT},
+      [&](const msg::SessionCommand& c) -> std::optional<dds::CommandResponder::Answer> {
+        if (!simulation) return dds::CommandResponder::Answer{false, "sim-reset-robot: only the sim backend resets"};
+        reset.request(c.command_id());
+        return std::nullopt;
+      },
+      [&](const msg::SessionCommand&, const std::string& why_refused) {
+        ctx.diagnostic(msg::DIAG_WARN, "command_refused", why_refused);
+      });
   // Declared after what it uses: stopped and joined first (also when the loop ends
   // through stop_after_ticks, without a stop request). Sleeps rather than
   // ctx.wait_for_stop(), which would feed the watchdog for the control loop.
   std::jthread service_thread([&](std::stop_token stop) {
     pthread_setname_np(pthread_self(), "rd-service");
-    msg::CommandReply r;
     while (!stop.stop_requested() && !ctx.stop_requested()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
       if (robot::DriverMode m{}; mode_signal.changed(m)) heartbeat.set_mode(m);
       std::uint64_t id = 0;
       robot::SimResetRequest::Outcome o{};
       if (!reset.take_outcome(id, o)) continue;
-      fill_reply(id, o, wall_clock_ns(), r);
-      reply_writer.write(r);
+      command_responder.reply(id, o == robot::SimResetRequest::Outcome::kDone, robot::SimResetRequest::text(o));
       ctx.log().info("sim reset: {}", robot::SimResetRequest::text(o));
     }
   });
@@ -109,8 +127,10 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
 
   msg::RobotState state;
   const auto period_ns = static_cast<std::int64_t>(std::llround(p.driver.period_s * 1e9));
-  const auto wait_ns = lockstep ? static_cast<std::int64_t>(p.lockstep_timeout_s * 1e9)
-                                : static_cast<std::int64_t>(p.command_wait_fraction * static_cast<double>(period_ns));
+  // The per-tick wait for each input: shortened while its publisher is gone (lockstep).
+  robot::ResponderPresence command_presence, wrench_presence;
+  command_presence.configure(p.input_presence());
+  wrench_presence.configure(p.input_presence());
   PeriodicLoop loop(period_ns);
   ctx.attach_loop(&loop);
   ctx.ready(std::string(lockstep ? "lockstep" : "real-time") + " " + p.backend + ": publishing robot state");
@@ -158,7 +178,11 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
     if (seq > 0 || !answered) state_writer.write(state);  // state 0 was answered in the handshake
 
     inputs.begin(seq, wrench_expected());
-    inputs.wait(commands, cmd, wrenches, wrench, tick_start + wait_ns);
+    const std::int64_t command_wait = command_presence.begin_tick(cmd_reader.matched_writers(), commands.events());
+    const std::int64_t wrench_wait = wrench_presence.begin_tick(wrench_reader.matched_writers(), wrenches.events());
+    inputs.wait(commands, cmd, wrenches, wrench, tick_start + command_wait, tick_start + wrench_wait);
+    command_presence.end_tick(inputs.have_command(), commands.events());
+    wrench_presence.end_tick(!inputs.wrench_missed(), wrenches.events());
     switch (hand.update(inputs.have_wrench(), seq)) {
       case robot::HandWrenchHold::Action::kApply:
         plant.set_hand_wrench(Eigen::Vector3d(wrench.force), Eigen::Vector3d(wrench.torque));

@@ -118,9 +118,12 @@ void run(ServiceContext& ctx, sim::OperatorParams& p) {
       ctx.log().warn("subject '{}' not in sim_operator.subjects: using {}", s.subject().to_string(), subject.id);
     request_box.put({s.trial_active(), static_cast<int>(s.task()), subject.seed, subject.skill});
   });
+  std::uint64_t last_calibration = 0;  // vfctl repeats a command until answered: act once per id
   dds::Reader<msg::SessionCommand> calibration_reader(ctx.participant(), [&](const msg::SessionCommand& c, const auto&) {
     if (c.kind() != msg::COMMAND_EMG_CALIBRATE_MVC || !std::isfinite(c.value()) || c.value() <= 0 || c.value() > 120)
       return;
+    if (c.command_id() == last_calibration) return;
+    last_calibration = c.command_id();
     mvc_request_s.store(c.value());
     ctx.log().info("EMG calibration: contracting fully for {} s (+1.5 s settle) of simulated time", c.value());
   });

@@ -6,12 +6,14 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdlib>
+#include <functional>
 #include <iostream>
 #include <mutex>
 #include <set>
 #include <thread>
 
 #include "avf/core/periodic_loop.hpp"
+#include "avf/dds/command_responder.hpp"
 
 namespace avf::vfctl {
 
@@ -67,67 +69,86 @@ bool known_topic(const std::string& command, const std::string& name) {
   return false;
 }
 
-int send_command(dds::Participant& participant, msg::SessionCommand cmd, double timeout_s) {
-  cmd.stamp_ns(wall_clock_ns());
+std::uint64_t new_request_id() {
   // Unique enough across vfctl processes: the time, with the pid in the top bits.
-  cmd.command_id(static_cast<std::uint64_t>(wall_clock_ns()) ^
-                 (static_cast<std::uint64_t>(::getpid()) << 48));
+  return static_cast<std::uint64_t>(wall_clock_ns()) ^ (static_cast<std::uint64_t>(::getpid()) << 48);
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Waits for the CommandReply to `id`, calling `send` at once and again after 0.25, 0.5, 1,
+// 1, ... s while none has come: a command lost to a late match or a dropped sample is
+// sent again, and the responder answers a repeat with its first reply without acting
+// twice (dds::CommandResponder). Prints the reply; the exit code says what it was.
+int await_reply(dds::Participant& participant, std::uint64_t id, const std::function<bool()>& send,
+                const std::function<std::size_t()>& matched, const std::string& who, double timeout_s) {
   std::mutex m;
   std::condition_variable cv;
   std::optional<msg::CommandReply> reply;
   dds::Reader<msg::CommandReply> reader(participant, [&](const msg::CommandReply& r, const auto&) {
     std::lock_guard lock(m);
-    if (r.command_id() == cmd.command_id() && !reply) {
+    if (r.command_id() == id && !reply) {
       reply = r;
       cv.notify_all();
     }
   });
-  dds::Writer<msg::SessionCommand> writer(participant);
-  for (int i = 0; i < 150 && writer.matched_readers() == 0; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+  // Discovery first: a command written before any reader matched reaches nobody.
+  const auto discovery_end = std::min(deadline, Clock::now() + std::chrono::seconds(5));
+  while ((matched() == 0 || reader.matched_writers() == 0) && Clock::now() < discovery_end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  if (writer.matched_readers() == 0) {
-    std::cerr << "vfctl: no service subscribes to commands on domain " << participant.domain_id() << "\n";
+  if (matched() == 0) {
+    std::cerr << "vfctl: nothing reads " << who << " on domain " << participant.domain_id()
+              << ": not sent (is the service running, on this domain?)\n";
     return kExitFailure;
   }
-  // Several services read commands and discovery reaches them one by one: a command
-  // written when only some of them had matched is lost for the others (a volatile
-  // topic). So learn from the heartbeats (1 Hz) which command readers are alive, wait
-  // until the writer has matched at least that many readers, then give the readers'
-  // side of the match a moment.
-  {
-    static constexpr const char* kReaders[] = {"experiment-logger", "fixture-controller", "path-server",
-                                               "intent-estimator", "sim-operator", "robot-driver"};
-    std::mutex hm;
-    std::set<std::string> alive;
-    dds::Reader<msg::Heartbeat> hb_reader(participant, [&](const msg::Heartbeat& hb, const auto&) {
-      const std::string n = hb.name().to_string();
-      for (const char* r : kReaders) {
-        if (n == r) {
-          std::lock_guard lock(hm);
-          alive.insert(n);
-        }
-      }
-    });
-    std::this_thread::sleep_for(std::chrono::milliseconds(1200));
-    std::size_t expected = 0;
-    {
-      std::lock_guard lock(hm);
-      expected = alive.size();
-    }
-    for (int i = 0; i < 250 && (writer.matched_readers() < expected || reader.matched_writers() == 0); ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  }
-  writer.write(cmd);
+  int sent = 0;
+  auto wait = std::chrono::milliseconds(250);
   std::unique_lock lock(m);
-  if (!cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return reply.has_value(); })) {
-    std::cerr << "vfctl: no reply within " << timeout_s << " s\n";
+  while (!reply) {
+    lock.unlock();
+    if (send()) ++sent;
+    lock.lock();
+    const auto until = std::min(deadline, Clock::now() + wait);
+    cv.wait_until(lock, until, [&] { return reply.has_value(); });
+    if (reply || Clock::now() >= deadline) break;
+    wait = std::min(wait * 2, std::chrono::milliseconds(1000));
+  }
+  if (!reply) {
+    std::cerr << "vfctl: no reply to " << who << " within " << timeout_s << " s (sent " << sent
+              << (sent == 1 ? " time" : " times") << " to " << matched() << " matched readers)\n";
     return kExitFailure;
   }
   (reply->ok() ? std::cout : std::cerr) << reply->responder() << ": " << reply->message() << "\n";
   return reply->ok() ? kExitOk : kExitFailure;
+}
+
+}  // namespace
+
+int send_command(dds::Participant& participant, msg::SessionCommand cmd, double timeout_s) {
+  cmd.stamp_ns(wall_clock_ns());
+  if (cmd.command_id() == 0) cmd.command_id(new_request_id());
+  // Addressed to the owner, so a refusal names it and nobody else acts.
+  const char* owner = dds::command_owner(cmd.kind());
+  if (cmd.target().size() == 0 && owner != nullptr) cmd.target(owner);
+  dds::Writer<msg::SessionCommand> writer(participant);
+  const std::string who = "command " + dds::command_kind_name(cmd.kind()) + " for " +
+                          (cmd.target().size() ? cmd.target().to_string() : std::string("any service"));
+  return await_reply(
+      participant, cmd.command_id(), [&] { return writer.write(cmd); }, [&] { return writer.matched_readers(); },
+      who, timeout_s);
+}
+
+int send_parameters(dds::Participant& participant, msg::FixtureParameters set, double timeout_s) {
+  if (set.request_id() == 0) set.request_id(new_request_id());
+  if (set.requester().size() == 0) set.requester("vfctl");
+  dds::Writer<msg::FixtureParameters> writer(participant);
+  return await_reply(
+      participant, set.request_id(), [&] { return writer.write(set); }, [&] { return writer.matched_readers(); },
+      "parameter set revision " + std::to_string(set.revision()), timeout_s);
 }
 
 }  // namespace avf::vfctl

@@ -69,9 +69,15 @@ CLI::Validator one_of(std::vector<std::string> choices);
 // Whether `name` is a topic of topics.hpp; if not, says so (exit 2 follows).
 bool known_topic(const std::string& command, const std::string& name);
 
-// Sends a SessionCommand to the services and waits up to `timeout_s` for the
-// CommandReply with its id; prints the reply (command.cpp). kExitOk if the reply says ok,
-// kExitFailure if it refuses, no service subscribes, or no reply comes in time.
+// Sends a SessionCommand (to its owner, dds::command_owner, unless a target is set) and
+// waits up to `timeout_s` for the CommandReply with its id, sending it again while none
+// has come; prints the reply. kExitOk if the reply says ok, kExitFailure if it refuses,
+// nothing reads commands, or no reply comes in time.
 int send_command(dds::Participant& participant, msg::SessionCommand cmd, double timeout_s = 10.0);
+// The same for a fixture parameter request (FixtureParameters with a request_id, chosen
+// here if 0): fixture-controller answers it, applied or refused with the reason.
+int send_parameters(dds::Participant& participant, msg::FixtureParameters set, double timeout_s = 10.0);
+// A correlation id for a command or request: the time, with the pid in the top bits.
+std::uint64_t new_request_id();
 
 }  // namespace avf::vfctl

@@ -5,6 +5,7 @@
 #include <mutex>
 #include <thread>
 
+#include "avf/core/escape.hpp"
 #include "avf/dds/json.hpp"
 #include "avf/dds/topics.hpp"
 #include "console.hpp"
@@ -52,7 +53,47 @@ int run_echo(Console& console, const EchoOptions& o) {
 struct PubOptions {
   std::string topic;
   std::string json;
+  double timeout_s = 10;
 };
+
+// Every other topic: written once a reader has matched; on a reliable topic, success
+// means every matched reader acknowledged the sample.
+template <class T>
+int publish_sample(Console& console, const PubOptions& o, const T& sample) {
+  auto& participant = console.participant();
+  dds::Writer<T> writer(participant);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (writer.matched_readers() == 0 && std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const std::size_t readers = writer.matched_readers();
+  if (readers == 0) {
+    std::cerr << "vfctl pub: nothing reads " << o.topic << " on domain " << participant.domain_id()
+              << ": not sent\n";
+    return kExitFailure;
+  }
+  // The reader's side of a match can lag the writer's: give it a moment.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  if (!writer.write(sample)) {
+    std::cerr << "vfctl pub: the middleware refused the write\n";
+    return kExitFailure;
+  }
+  const bool reliable =
+      writer.raw().get_qos().reliability().kind == eprosima::fastdds::dds::RELIABLE_RELIABILITY_QOS;
+  if (!reliable) {
+    std::cout << "vfctl pub: written to " << readers << " matched readers (" << o.topic
+              << " is best-effort: delivery is not confirmed)\n";
+    return kExitOk;
+  }
+  const auto timeout = eprosima::fastrtps::Duration_t(o.timeout_s);
+  if (writer.raw().wait_for_acknowledgments(timeout) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    std::cerr << "vfctl pub: not acknowledged by every reader of " << o.topic << " within " << o.timeout_s
+              << " s\n";
+    return kExitFailure;
+  }
+  std::cout << "vfctl pub: delivered to " << writer.matched_readers() << " readers\n";
+  return kExitOk;
+}
 
 int run_pub(Console& console, const PubOptions& o) {
   if (!known_topic("pub", o.topic)) return kExitUsage;
@@ -62,21 +103,18 @@ int run_pub(Console& console, const PubOptions& o) {
     try {
       dds::from_json(nlohmann::json::parse(o.json), sample);
     } catch (const std::exception& e) {
-      std::cerr << "vfctl pub: bad sample: " << e.what() << "\n";
+      std::cerr << "vfctl pub: bad sample for " << o.topic << ": " << escaped(e.what(), 300) << "\n";
       rc = kExitUsage;
       return;
     }
-    dds::Writer<T> writer(console.participant());
-    // Give discovery a moment so the sample reaches readers that exist now.
-    for (int i = 0; i < 100 && writer.matched_readers() == 0; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    // Commands and parameter requests wait for their answer, not just for delivery.
+    if constexpr (std::is_same_v<T, msg::SessionCommand>) {
+      rc = send_command(console.participant(), sample, o.timeout_s);
+    } else if constexpr (std::is_same_v<T, msg::FixtureParameters>) {
+      rc = send_parameters(console.participant(), sample, o.timeout_s);
+    } else {
+      rc = publish_sample(console, o, sample);
     }
-    if (!writer.write(sample)) {
-      std::cerr << "vfctl pub: write failed\n";
-      rc = kExitFailure;
-      return;
-    }
-    writer.raw().wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
   });
   return rc;
 }
@@ -97,6 +135,12 @@ void add_echo_pub(CLI::App& app, Command& chosen) {
   auto* pub = app.add_subcommand("pub", "Publishes one sample of TOPIC (absent fields keep their defaults)");
   pub->add_option("TOPIC", p->topic, "topic name (vfctl topics lists them)")->required();
   pub->add_option("JSON", p->json, "the sample, e.g. '{\"drive\": 0.5}'")->required();
+  pub->add_option("--timeout", p->timeout_s, "seconds to wait for the delivery or the reply (default 10)")
+      ->check(kSeconds);
+  pub->footer("Fields not given keep their defaults; an unknown field, a value out of its type's range or a\n"
+              "non-finite number is refused (exit 2). avf/session_command and avf/fixture_parameters wait for\n"
+              "the service's reply (exit 1 if it refuses or none comes); other reliable topics for every\n"
+              "matched reader's acknowledgement; nothing is sent when no reader matches (exit 1).");
   on_chosen(pub, chosen, p, run_pub);
 
   auto* topics_cmd = app.add_subcommand("topics", "Lists every topic with its type and QoS profile");

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <fstream>
 #include <iostream>
@@ -10,9 +11,11 @@
 
 #include "avf/core/config.hpp"
 #include "avf/core/csv.hpp"
+#include "avf/core/escape.hpp"
 #include "avf/emg/clutch_decision.hpp"
 #include "avf/emg/offline.hpp"
 #include "avf/fixture/virtual_fixture.hpp"
+#include "avf/path/library.hpp"
 #include "avf/path/path.hpp"
 
 #ifndef AVF_DEFAULT_ESTIMATOR_CONFIGS
@@ -24,6 +27,61 @@ namespace avf::vfctl {
 namespace {
 
 constexpr int kOk = 0, kFailure = 1;
+
+// A demonstration file: 1 000 000 samples (FitOptions::max_samples) at full double
+// precision are ~160 MB.
+constexpr std::size_t kMaxDemonstrationBytes = std::size_t{256} << 20;
+
+// What a replayed trajectory row may hold (issue 15: gamma = 5 and f = 1e300 were
+// replayed). A value outside is a unit or column mistake, refused with its line.
+struct TrajectoryBounds {
+  double max_force = 200.0;    // |f| [N]: robot_driver.hand_wrench.max_force's default (the driver rejects more)
+  double max_speed = 5.0;      // |v| [m/s]: no hand-guided tool moves this fast
+  double max_position = 10.0;  // |x| [m] from the base: a workspace is about a metre
+  double max_time = 1e9;       // |t| [s]: nanosecond stamps stay within 64 bits
+};
+
+// Checks every row before any is replayed; throws naming the file, line and column.
+void check_trajectory(const csv::Table& traj, const std::size_t (&c)[11], const std::filesystem::path& file) {
+  const TrajectoryBounds b;
+  const std::string name = escaped(file.string(), 240);
+  auto at = [&](std::size_t k, const char* column) {
+    return name + ": line " + std::to_string(traj.lines[k]) + ", column '" + column + "': ";
+  };
+  auto num = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return std::string(buf);
+  };
+  double last_t = -std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < traj.rows.size(); ++k) {
+    const auto& r = traj.rows[k];
+    const double t = r[c[0]];
+    if (std::abs(t) > b.max_time) throw std::runtime_error(at(k, "t") + num(t) + " s is beyond +-1e9 s");
+    if (t < last_t) {
+      throw std::runtime_error(at(k, "t") + "time goes backwards (" + num(t) + " s after " + num(last_t) +
+                               " s): rows must be in time order");
+    }
+    last_t = t;
+    const Eigen::Vector3d x(r[c[1]], r[c[2]], r[c[3]]), v(r[c[4]], r[c[5]], r[c[6]]), f(r[c[7]], r[c[8]], r[c[9]]);
+    if (x.stableNorm() > b.max_position) {
+      throw std::runtime_error(at(k, "x,y,z") + "the tool is " + num(x.stableNorm()) + " m from the base, more than " +
+                               num(b.max_position) + " m (positions are in metres)");
+    }
+    if (v.stableNorm() > b.max_speed) {
+      throw std::runtime_error(at(k, "vx,vy,vz") + "|v| = " + num(v.stableNorm()) + " m/s, more than " + num(b.max_speed) +
+                               " m/s (velocities are in m/s)");
+    }
+    if (f.stableNorm() > b.max_force) {
+      throw std::runtime_error(at(k, "fx,fy,fz") + "|f| = " + num(f.stableNorm()) + " N, more than " + num(b.max_force) +
+                               " N, the hand force robot-driver accepts (robot_driver.hand_wrench.max_force)");
+    }
+    const double gamma = r[c[10]];
+    if (!(gamma >= 0 && gamma <= 1)) {
+      throw std::runtime_error(at(k, "gamma") + num(gamma) + " is outside [0, 1] (gamma is the normalised activation)");
+    }
+  }
+}
 
 std::string iso_now() {
   const auto t = std::time(nullptr);
@@ -49,7 +107,10 @@ int path_fit(const PathFitOptions& o) {
   const auto& options = o.fit;
   try {
     options.validate();
-    const auto table = csv::read(demo_file, {"t", "x", "y", "z", "ax", "ay", "az"});
+    // Bounded before the fit (issue 15): the file's size, and one row more than the fit
+    // takes, so that a longer demonstration is refused by the fit naming max_samples.
+    const auto table = csv::read(demo_file, {"t", "x", "y", "z", "ax", "ay", "az"},
+                                 {.max_bytes = kMaxDemonstrationBytes, .max_rows = options.max_samples + 1});
     const std::size_t ct = table.column("t"), cx = table.column("x"), cy = table.column("y"),
                       cz = table.column("z"), cax = table.column("ax"), cay = table.column("ay"),
                       caz = table.column("az");
@@ -123,21 +184,19 @@ int fixture_replay(const ReplayOptions& o) {
 
     fixture::VirtualFixture vf;
     vf.configure(params);
-    const auto p = path::Path::from_json(config::read_json_file(o.path_file));
+    const auto p = path::Path::from_json(path::read_path_json(o.path_file));
     vf.set_path(&p);
     const auto traj = csv::read(o.traj_file, {"t", "x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz", "gamma"});
     std::size_t c[11];
     const char* names[11] = {"t", "x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz", "gamma"};
     for (int k = 0; k < 11; ++k) c[k] = traj.column(names[k]);
+    check_trajectory(traj, c, o.traj_file);  // every row, before any is replayed
     std::vector<std::vector<double>> rows;
     rows.reserve(traj.rows.size());
     fixture::FixtureInput in;
     fixture::FixtureOutput out;
     std::size_t open_rows = 0;
-    double last_t = -std::numeric_limits<double>::infinity();
     for (const auto& r : traj.rows) {
-      if (r[c[0]] < last_t) throw std::runtime_error("trajectory time goes backwards at t = " + std::to_string(r[c[0]]));
-      last_t = r[c[0]];
       in.stamp_ns = static_cast<std::int64_t>(std::llround(r[c[0]] * 1e9));
       in.x = {r[c[1]], r[c[2]], r[c[3]]};
       in.x_dot = {r[c[4]], r[c[5]], r[c[6]]};

@@ -1,6 +1,7 @@
 // vfctl path: path-server's library over DDS (list, select, delete, import, record) and
 // the offline fit of a demonstration.
 #include <condition_variable>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -8,15 +9,14 @@
 #include <sstream>
 #include <tuple>
 
+#include "avf/core/escape.hpp"
+#include "avf/path/library.hpp"
 #include "console.hpp"
 #include "offline.hpp"
 
 namespace avf::vfctl {
 namespace {
 
-// Over DDS a command's text is bounded (idl/Session.idl): a larger path file is copied
-// into the library directory instead.
-constexpr std::size_t kMaxImportBytes = 4096;
 
 int run_list(Console& console) {
   int rc = kExitFailure;
@@ -60,20 +60,41 @@ msg::SessionCommand to_path_server(msg::CommandKind kind, const std::string& tex
   return c;
 }
 
+// The file's contents go to path-server in the command (idl/Session.idl: text is
+// unbounded; both ends bound it at path::kMaxPathFileBytes, 16 MiB). The file is checked
+// here first, so a wrong file is refused at once and nothing is sent.
 int run_import(Console& console, const std::string& file) {
-  std::ifstream in(file);
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(file, ec);
+  if (!ec && size > path::kMaxPathFileBytes) {
+    std::cerr << "vfctl path import: " << escaped(file, 240) << " has " << size << " bytes, more than the "
+              << path::kMaxPathFileBytes << " bytes (16 MiB) a path file may have; nothing was sent\n";
+    return kExitFailure;
+  }
+  std::ifstream in(file, std::ios::binary);
   if (!in) {
-    std::cerr << "vfctl path import: cannot read " << file << "\n";
+    std::cerr << "vfctl path import: cannot read " << escaped(file, 240) << "\n";
     return kExitFailure;
   }
   std::stringstream ss;
   ss << in.rdbuf();
-  if (ss.str().size() > kMaxImportBytes) {
-    std::cerr << "vfctl path import: " << file << " is " << ss.str().size() << " bytes; over DDS at most "
-              << kMaxImportBytes << " fit: copy the file into the library directory instead\n";
+  std::string text = ss.str();
+  try {
+    // The checks path-server makes (size, JSON, a valid path), before anything is sent.
+    auto j = path::parse_path_json(text, file);
+    path::Path::from_json(j);
+    auto& meta = j["metadata"];  // null if absent
+    if (!meta.is_null() && !meta.is_object()) throw path::PathError(escaped(file, 240) + ": metadata must be an object");
+    // Without a name in the file, the library names it after the file, not "imported path".
+    if (!meta.contains("name")) {
+      meta["name"] = std::filesystem::path(file).stem().string();
+      text = j.dump(1);  // doubles round-trip exactly: the path is bitwise the same
+    }
+  } catch (const path::PathError& e) {
+    std::cerr << "vfctl path import: " << e.what() << "; nothing was sent\n";
     return kExitFailure;
   }
-  return send_command(console.participant(), to_path_server(msg::COMMAND_PATH_IMPORT, ss.str()), 30.0);
+  return send_command(console.participant(), to_path_server(msg::COMMAND_PATH_IMPORT, text), 30.0);
 }
 
 struct RecordOptions {
@@ -111,7 +132,7 @@ void add_path(CLI::App& app, Command& chosen) {
   }
 
   auto file = std::make_shared<std::string>();
-  auto* import = path->add_subcommand("import", "Adds a path file (PATH.json, at most 4096 bytes) to the library");
+  auto* import = path->add_subcommand("import", "Adds a path file (PATH.json, at most 16 MiB) to the library");
   import->add_option("FILE", *file, "path file")->required();
   on_chosen(import, chosen, file, run_import);
 

@@ -139,6 +139,28 @@ TEST(Config, MalformedJsonGivesLineAndColumn) {
   std::filesystem::remove(file);
 }
 
+// Found by fuzz_path_json and fuzz_config (tests/fuzz): a number beyond the range of a
+// double makes nlohmann's parser throw out_of_range, not parse_error; it escaped
+// read_json_file, and a service ended with std::terminate instead of exit 2 and a message.
+TEST(Config, NumberBeyondADoubleIsAConfigErrorWithItsLine) {
+  const auto file = std::filesystem::temp_directory_path() / "avf_test_overflow.json";
+  {
+    std::ofstream out(file);
+    out << "{\n  \"ctrl\": {\n    \"gain\": 1e400\n  }\n}\n";
+  }
+  try {
+    read_json_file(file);
+    FAIL() << "1e400 accepted";
+  } catch (const ConfigError& e) {
+    ASSERT_EQ(e.issues().size(), 1u);
+    EXPECT_NE(e.issues()[0].reason.find("1e400"), std::string::npos) << e.issues()[0].reason;
+    EXPECT_NE(e.issues()[0].reason.find("line 3"), std::string::npos) << e.issues()[0].reason;
+  } catch (const std::exception& e) {
+    FAIL() << "not a ConfigError: " << e.what();
+  }
+  std::filesystem::remove(file);
+}
+
 TEST(Config, MissingFile) {
   EXPECT_THROW(read_json_file("/nonexistent/avf.json"), ConfigError);
 }

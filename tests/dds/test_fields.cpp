@@ -43,6 +43,7 @@ void expect_fields_match(GetObject get_object) {
 TEST(Fields, EveryTopicTypeMatchesItsIdl) {
   expect_fields_match<msg::RobotState>(msg::GetCompleteRobotStateObject);
   expect_fields_match<msg::FixtureCommand>(msg::GetCompleteFixtureCommandObject);
+  expect_fields_match<msg::ForceBudget>(msg::GetCompleteForceBudgetObject);
   expect_fields_match<msg::FixtureState>(msg::GetCompleteFixtureStateObject);
   expect_fields_match<msg::FixtureParameters>(msg::GetCompleteFixtureParametersObject);
   expect_fields_match<msg::Path>(msg::GetCompletePathObject);
@@ -122,6 +123,33 @@ TEST(Json, BadInputNamesTheField) {
                std::invalid_argument);  // longer than string<32>
   msg::RobotState s;
   EXPECT_THROW(from_json(nlohmann::json::parse(R"({"q": [1, 2]})"), s), std::invalid_argument);
+}
+
+// Issue 15, items 3 and 4: vfctl pub must not guess. A field the type lacks, an integer
+// out of its field's range (-1 as a uint32 revision used to become 4294967295), an enum
+// value beyond the IDL's, a fraction for an integer and a string for a flag are refused,
+// naming the field.
+TEST(Json, NoSilentGuesses) {
+  auto error = [](const char* text, auto sample) -> std::string {
+    try {
+      from_json(nlohmann::json::parse(text), sample);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(error(R"({"revision": -1})", msg::FixtureParameters{}),
+            "revision: value -1 is negative for an unsigned field");
+  EXPECT_EQ(error(R"({"revision": 4294967296})", msg::FixtureParameters{}),
+            "revision: value 4294967296 is above the largest 4294967295");
+  EXPECT_EQ(error(R"({"k_bb": 1})", msg::FixtureParameters{}),
+            "unknown field 'k_bb' (the type's fields: vfctl echo shows them)");
+  EXPECT_EQ(error(R"({"kind": 99})", msg::SessionCommand{}), "kind: value 99 is not one of the 14 values (0..13)");
+  EXPECT_EQ(error(R"({"task": 1.5})", msg::SessionCommand{}), "task: expected an integer, got number 1.5");
+  EXPECT_EQ(error(R"({"pressed": "yes"})", msg::Pedal{}), "pressed: expected true or false, got string");
+  EXPECT_EQ(error(R"({"counters": [{"nme": "x"}]})", msg::Heartbeat{}),
+            "counters[0]: unknown field 'counters[0].nme' (the type's fields: vfctl echo shows them)");
+  EXPECT_EQ(error(R"({"revision": 7, "k_b": 1200.5, "shape": 2})", msg::FixtureParameters{}), "");
 }
 
 }  // namespace

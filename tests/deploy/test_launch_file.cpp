@@ -218,6 +218,33 @@ TEST(FindExecutable, BinDirComesBeforePathAndNonExecutablesAreSkipped) {
   EXPECT_EQ(find_executable((path1.path() / "other").string(), "", ""), std::nullopt);
 }
 
+// Found by fuzz_launch_file (tests/fuzz): a JSON "\u0000" inside a string reached the
+// spec, and execve would have cut the argument, executable or variable there.
+TEST(LaunchFile, ANulCharacterInAStringIsAProblemNamingItsKey) {
+  const auto result = parse_launch_text(R"({
+    "processes": [{"name": "a", "executable": "x\u0000y", "args": ["--config", "c\u0000.json"],
+                   "env": {"A": "1\u0000"}}],
+    "environment": {"B": "\u0000"}})",
+                                        kContext);
+  EXPECT_FALSE(result.spec);
+  EXPECT_TRUE(has_problem(result, {"processes[0].executable", "NUL"})) << joined(result.problems);
+  EXPECT_TRUE(has_problem(result, {"processes[0].args[1]", "NUL"})) << joined(result.problems);
+  EXPECT_TRUE(has_problem(result, {"processes[0].env.A", "NUL"})) << joined(result.problems);
+  EXPECT_TRUE(has_problem(result, {"environment.B", "NUL"})) << joined(result.problems);
+}
+
+// Found by fuzz_launch_file: a number beyond the range of a double made nlohmann's parser
+// throw out_of_range (not parse_error), which escaped parse_launch_text and would have
+// ended avf-supervisor with std::terminate instead of a problem.
+TEST(LaunchFile, ANumberBeyondTheRangeOfADoubleIsMalformedJson) {
+  LaunchResult result;
+  ASSERT_NO_THROW(result = parse_launch_text(
+                      R"({"processes": [{"name": "a", "executable": "x"}], "stop_timeout_ms": 1e400})",
+                      kContext));
+  EXPECT_FALSE(result.spec);
+  EXPECT_TRUE(has_problem(result, {"malformed JSON", "number overflow"})) << joined(result.problems);
+}
+
 TEST(LoadLaunchFile, MissingExecutableNamesTheProcessAndWhereItLooked) {
   TempDir dir;
   const auto file = dir.path() / "launch.json";

@@ -308,7 +308,17 @@ void Bled112Emulator::run() {
     if (ready > 0 && (pfd.revents & POLLIN)) {
       const ssize_t r = ::read(master_, buf.data(), buf.size());
       for (ssize_t i = 0; i < r; ++i) {
-        if (rx_.push(buf[static_cast<std::size_t>(i)], packet)) on_command(packet, now);
+        if (rx_.push(buf[static_cast<std::size_t>(i)], packet) && !s_.mute) on_command(packet, now);
+      }
+    }
+    if (s_.garbage_bytes_per_s > 0) {
+      if (garbage_t0_ < 0) garbage_t0_ = now;
+      const auto due = static_cast<std::uint64_t>(s_.garbage_bytes_per_s * static_cast<double>(now - garbage_t0_) * 1e-9);
+      for (; c_.garbage_bytes_sent < due; ++c_.garbage_bytes_sent) {
+        garbage_state_ ^= garbage_state_ << 13;
+        garbage_state_ ^= garbage_state_ >> 17;
+        garbage_state_ ^= garbage_state_ << 5;
+        out_.push_back(static_cast<std::uint8_t>(garbage_state_));
       }
     }
     if (scanning_ && now >= next_advert_ns_) {

@@ -39,6 +39,10 @@ struct EmulatorScript {
   std::set<std::uint64_t> drop_packets;       // stream packets not sent (lost on the air)
   std::set<std::uint64_t> disconnect_at;      // stream packets at which the link drops
   std::string link_path;                      // "": none; else a symlink to the pty
+  // Line noise (a wrong device on the port, a wrong baud rate): random bytes at this rate
+  // between the answers; with `mute` the emulator answers nothing at all (not a BLED112).
+  double garbage_bytes_per_s = 0;
+  bool mute = false;
 };
 
 // One sent EMG packet: stream packet index and the recording's first sample index.
@@ -57,6 +61,7 @@ struct EmulatorCounts {
   double rescan_delay_s = -1;  // from the last disconnected event to the next discover
   bool stream_done = false;  // the recording has been played to its end
   std::vector<std::string> problems;  // unexpected or malformed commands
+  std::uint64_t garbage_bytes_sent = 0;
 };
 
 class Bled112Emulator {
@@ -110,6 +115,8 @@ class Bled112Emulator {
   std::uint64_t next_packet_ = 0;
   std::int64_t last_completed_ns_ = -1;
   std::int64_t disconnected_at_ns_ = -1;
+  std::int64_t garbage_t0_ = -1;
+  std::uint32_t garbage_state_ = 2463534242u;  // xorshift32
 };
 
 }  // namespace avf::emg::test

@@ -3,6 +3,7 @@
 // bridge without hardware (docs/emg.md).
 //   avf-bled112-emulator --link PATH --recording FILE [--no-loop] [--drop P,P,...]
 //                        [--disconnect-at P,...] [--battery N] [--report FILE]
+//                        [--garbage BYTES_PER_S] [--mute]
 // Creates a pseudo-terminal, points PATH at it, streams FILE (avf or LibEMG CSV) once
 // configured, and on SIGINT/SIGTERM writes its counts as JSON to FILE (or stdout).
 #include <csignal>
@@ -53,9 +54,12 @@ int main(int argc, char** argv) {
     else if (a == "--disconnect-at") script.disconnect_at = list(value());
     else if (a == "--battery") script.battery = std::stoi(value());
     else if (a == "--report") report = value();
+    else if (a == "--garbage") script.garbage_bytes_per_s = std::stod(value());
+    else if (a == "--mute") script.mute = true;
     else {
       std::fprintf(stderr, "usage: %s --link PATH --recording FILE [--no-loop] [--drop P,..] "
-                   "[--disconnect-at P,..] [--battery N] [--report FILE]\n", argv[0]);
+                   "[--disconnect-at P,..] [--battery N] [--report FILE] [--garbage BYTES_PER_S] [--mute]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -83,7 +87,7 @@ int main(int argc, char** argv) {
     << c.emg_cccd[0] << ", " << c.emg_cccd[1] << ", " << c.emg_cccd[2] << ", " << c.emg_cccd[3] << "]"
     << ", \"configured\": " << c.configured << ", \"min_write_gap_s\": " << c.min_write_gap_s
     << ", \"packets_sent\": " << c.packets_sent << ", \"packets_dropped\": " << c.packets_dropped
-    << ", \"problems\": " << c.problems.size() << "}\n";
+    << ", \"garbage_bytes_sent\": " << c.garbage_bytes_sent << ", \"problems\": " << c.problems.size() << "}\n";
   if (report.empty()) {
     std::cout << j.str();
   } else {

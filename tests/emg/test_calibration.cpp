@@ -113,6 +113,27 @@ TEST(Calibration, MalformedFilesAreRejectedWithReasons) {
   fs::remove_all(dir);
 }
 
+// The defect fuzz_config and fuzz_path_json found in config::read_json_file, here in the
+// calibration file: a number beyond a double (1e400) made nlohmann throw out_of_range,
+// not parse_error, and it escaped load_calibration (intent-estimator would have ended
+// with std::terminate instead of refusing the file).
+TEST(Calibration, ANumberBeyondADoubleIsMalformedJson) {
+  const auto dir = temp_dir();
+  const auto file = dir / "overflow.json";
+  std::ofstream(file) << R"({"format": "avf-emg-calibration", "version": 1, "rest": [1e400,1,1,1,1,1,1,1]})";
+  try {
+    load_calibration(file, {});
+    FAIL() << "accepted";
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("malformed JSON"), std::string::npos) << e.what();
+    ASSERT_EQ(e.reasons().size(), 1u);
+    EXPECT_NE(e.reasons()[0].find("1e400"), std::string::npos) << e.reasons()[0];
+  } catch (const std::exception& e) {
+    FAIL() << "not a CalibrationError: " << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Calibration, RecorderDropsTheSettleTimeAndTakesThePercentile) {
   CalibrationParams p;
   p.settle_s = 0.1;        // 20 samples at 200 Hz

@@ -85,6 +85,46 @@ TEST(EmgRecording, RejectsBadFilesWithTheLine) {
   fs::remove_all(dir);
 }
 
+// Issue 15: a range error named data row 1001 for what an editor shows as line 1003, and
+// "0x10" passed as 16. Lines are the file's (comment and header counted); numbers decimal.
+TEST(EmgRecording, ErrorsNameTheFilesLineAndNumbersAreDecimal) {
+  const auto dir = temp_dir();
+  auto error_of = [&](const std::string& text) {
+    std::ofstream(dir / "bad.csv", std::ios::binary) << text;
+    try {
+      read_emg_csv(dir / "bad.csv");
+    } catch (const csv::CsvError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  std::string text = "# avf-emg-recording v1; sample_rate_hz=200\nt,seq,ch0,ch1,ch2,ch3,ch4,ch5,ch6,ch7\n";
+  for (int k = 0; k < 1000; ++k) text += std::to_string(k * 0.005) + "," + std::to_string(k) + ",1,2,3,4,5,6,7,8\n";
+  const std::string range = error_of(text + "5.0,1000,1,2,3,4,5,6,7,300\n");
+  EXPECT_NE(range.find("line 1003, column 'ch7': 300 is not an integer in [-128, 127]"), std::string::npos) << range;
+  const std::string order = error_of(text + "1.0,1000,1,2,3,4,5,6,7,8\n");
+  EXPECT_NE(order.find("line 1003: t and seq must increase"), std::string::npos) << order;
+  const std::string seq = error_of(text + "5.0,-1,1,2,3,4,5,6,7,8\n");
+  EXPECT_NE(seq.find("line 1003, column 'seq'"), std::string::npos) << seq;
+
+  const std::string header = "t,seq,ch0,ch1,ch2,ch3,ch4,ch5,ch6,ch7\n";
+  const std::string hex = error_of(header + "0,0,0x10,2,3,4,5,6,7,8\n");
+  EXPECT_NE(hex.find("line 2, column 'ch0': '0x10' is not a decimal number"), std::string::npos) << hex;
+  EXPECT_NE(error_of("0x10,1,2,3,4,5,6,7\n1,2,3,4,5,6,7,8\n").find("missing column"), std::string::npos)
+      << "a LibEMG file starting with hex is not taken as numbers";
+  const std::string libemg_hex = error_of("1,2,3,4,5,6,7,8\n# c\n1,2,3,4,5,6,7,0x7f\n");
+  EXPECT_NE(libemg_hex.find("line 3, column 'ch7': '0x7f' is not a decimal number"), std::string::npos) << libemg_hex;
+  const std::string far = error_of(header + "1e300,0,1,2,3,4,5,6,7,8\n");
+  EXPECT_NE(far.find("line 2, column 't'"), std::string::npos) << far;
+  const std::string rate = error_of("# sample_rate_hz=0x10\n" + header + "0,0,1,2,3,4,5,6,7,8\n");
+  EXPECT_NE(rate.find("line 1: sample_rate_hz '0x10' is not a positive decimal number"), std::string::npos) << rate;
+  // Raw bytes never reach the message.
+  const std::string binary = error_of(header + "0,0,1,2,3,4,5,6,7,\x01\xfe\n");
+  EXPECT_NE(binary.find("'\\x01\\xfe' is not a decimal number"), std::string::npos) << binary;
+  for (unsigned char c : binary) EXPECT_TRUE(c >= 0x20 && c < 0x7f) << int(c) << " in " << binary;
+  fs::remove_all(dir);
+}
+
 TEST(EmgOffline, ProcessesAFileWithAServiceConfiguration) {
   const auto dir = temp_dir();
   // Rest for 1 s then a strong contraction for 1 s, as a recording.

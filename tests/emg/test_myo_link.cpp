@@ -246,6 +246,45 @@ TEST(MyoLink, ConnectsConfiguresStreamsAndReconnects) {
   EXPECT_TRUE(f.flags & kFrameGap);
   EXPECT_GT(f.samples[0].sample_index, 400u);
   EXPECT_GT(f.samples[0].device_time_ns, got.back().device_time_ns);
+  // A clean dongle: nothing discarded, nothing malformed (late responses are ignored).
+  EXPECT_EQ(s.link.rx_counters().bytes_discarded, 0u);
+  EXPECT_EQ(s.link.rx_counters().packets_malformed, 0u);
+  EXPECT_EQ(s.link.status().rx_bytes_discarded, 0u);
+}
+
+// Issue 15: garbage on the port (a wrong device, a wrong baud rate) went uncounted and
+// unlogged. Every byte that is no packet and every packet too short for the message it
+// names is counted, and reaches status() for myo-bridge's heartbeat and warning.
+TEST(MyoLink, CountsWhatItCannotParse) {
+  Script s;
+  s.link.configure({});
+  s.link.start(s.now);
+  // Bytes whose technology bits are not 0 never start a packet: all discarded.
+  const Bytes noise(1000, 0x55);  // 0b01010101: technology bits 1010
+  s.link.feed(noise, s.now);
+  EXPECT_EQ(s.link.rx_counters().bytes_discarded, 1000u);
+  // A header announcing 0x7ff payload bytes (oversize): header and payload discarded.
+  Bytes oversize = {0x87, 0xff, 4, 5};
+  oversize.resize(4 + 0x7ff, 0x00);
+  s.link.feed(oversize, s.now);
+  EXPECT_EQ(s.link.rx_counters().bytes_discarded, 1000u + 4 + 0x7ff);
+  // A connection_status event (3, 0) with 2 of its 16 bytes: malformed; an event we do
+  // not use (system boot, 0 0): ignored, not garbage.
+  s.link.feed(Bytes{0x80, 0x02, 0x03, 0x00, 0x00, 0x01}, s.now);
+  s.link.feed(Bytes{0x80, 0x00, 0x00, 0x00}, s.now);
+  EXPECT_EQ(s.link.rx_counters().packets_malformed, 1u);
+  EXPECT_EQ(s.link.rx_counters().packets_ignored, 1u);
+  EXPECT_EQ(s.link.status().rx_bytes_discarded, 1000u + 4 + 0x7ff);
+  EXPECT_EQ(s.link.status().rx_packets_malformed, 1u);
+  // Random bytes: most of them are discarded, and the link keeps waiting (no state change
+  // from garbage, no crash).
+  std::uint32_t x = 12345;
+  Bytes random(100000);
+  for (auto& b : random) b = static_cast<std::uint8_t>((x = x * 1103515245u + 12345u) >> 24);
+  const auto before = s.link.rx_counters().bytes_discarded;
+  s.link.feed(random, s.now);
+  EXPECT_GT(s.link.rx_counters().bytes_discarded - before, 80000u);
+  EXPECT_FALSE(s.link.status().connected);
 }
 
 TEST(MyoLink, PicksTheConfiguredArmband) {

@@ -12,3 +12,10 @@ add_test(NAME sim_lab_logger_kill
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_lab_logger_kill_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(sim_lab_logger_kill PROPERTIES LABELS wiring RUN_SERIAL TRUE TIMEOUT 400
   ENVIRONMENT "AVF_DOMAIN_ID=154")
+
+# Issue 15, item 1: the parameter mistake that drove the robot into FAULT, inside a guided
+# trial of the whole lab: refused with reasons, the restore acknowledged, no SAFE or FAULT.
+add_test(NAME sim_lab_force_budget
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_lab_force_budget_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(sim_lab_force_budget PROPERTIES LABELS wiring RUN_SERIAL TRUE TIMEOUT 400
+  ENVIRONMENT "AVF_DOMAIN_ID=168")

@@ -26,6 +26,23 @@ TEST(RecordQueue, BoundedAndOverflowCounted) {
   EXPECT_TRUE(out.empty());
 }
 
+// A lost writer announced while the queue is full still reaches the writer thread, in
+// order behind the samples queued before it (the outage must be recorded).
+TEST(RecordQueue, AWriterEventPassesAFullQueueInOrder) {
+  RecordQueue q(1000, 1, 100);
+  for (int i = 0; i < 1000; ++i) ASSERT_TRUE(q.push(Row{0, i, 1, 0, {}}));
+  EXPECT_FALSE(q.push(Row{0, 1000, 1, 0, {}}));
+  Row lost{0, 1001, 1, 0, {}};
+  lost.kind = RowKind::kWriterLost;
+  EXPECT_TRUE(q.push(std::move(lost)));
+  EXPECT_EQ(q.overflow_total(), 1u);
+  std::vector<Row> out;
+  q.pop_all(out, std::chrono::milliseconds(0));
+  ASSERT_EQ(out.size(), 1001u);
+  EXPECT_EQ(out.back().kind, RowKind::kWriterLost);
+  EXPECT_EQ(out.front().kind, RowKind::kSample);
+}
+
 // Several listener threads and one consumer: every row pushed is either popped or counted
 // as overflow, and the rows of each producer come out in the order it pushed them.
 TEST(RecordQueue, ManyProducersOneConsumerLoseNothingUncounted) {

@@ -227,6 +227,98 @@ TEST(SessionLogger, ResumesTheOpenSessionAndTrialAfterARestart) {
   EXPECT_EQ(count(db, "SELECT COUNT(*) FROM metrics WHERE trial = 1 AND name = 'samples' AND value = 1500"), 1);
 }
 
+// A robot_state row of `writer` received at `recv_ns` (wall clock).
+Row robot_row_of(std::int64_t seq, std::uint64_t writer, std::int64_t recv_ns) {
+  Row r = robot_row(seq);
+  r.writer = writer;
+  r.recv_ns = recv_ns;
+  return r;
+}
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// A publisher restarted during a trial (issue 15, item 6): its old writer is lost, a new
+// one takes over on the same topic; the outage is a gaps row with reason writer_lost and
+// the trial summary, the stop's reply and the session's close count it. One lost in a
+// later trial and never replaced is closed, estimated, at that trial's stop.
+TEST(SessionLogger, APublishersOutageIsAWriterLostGapCountedInTheSummaries) {
+  ScratchDir d;
+  SessionLogger log(options(d), test_tables());
+  ASSERT_TRUE(log.start_session("outage").ok);
+  ASSERT_TRUE(log.start_trial({"s1", 1, "vf"}).ok);
+  const std::int64_t t0 = wall_ns() - 20'000'000'000;  // the first publisher's samples, 1 kHz, in the past
+  for (int i = 0; i < 1000; ++i) log.push(robot_row_of(i, 42, t0 + std::int64_t{i} * 1'000'000));
+  log.writer_event(0, 42, false);  // its participant's lease ran out
+  log.writer_event(0, 43, true);
+  for (int i = 1500; i < 2000; ++i) log.push(robot_row_of(i, 43, t0 + std::int64_t{i} * 1'000'000));  // continues the tick numbering
+  log.writer_event(1, 77, false);  // a heartbeat writer: no seq, an event only
+  auto r = log.stop_trial("completed", straight());
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NE(r.message.find("robot_state 1500 rows, 500 missing"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("gaps: robot_state 500 in 1 (writer_lost)"), std::string::npos) << r.message;
+  const auto db = log.status().database;
+  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM gaps WHERE reason = 'writer_lost' AND writer = 42 AND from_seq = 1000 "
+                      "AND to_seq = 1499 AND count = 500 AND estimated = 0 AND trial = 1 "
+                      "AND detail LIKE 'writer lost after seq 999;%500 missing by seq'"),
+            1);
+  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM events WHERE kind = 'writer_lost' AND table_name = 'robot_state' AND detail = 'writer 42'"), 1);
+  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM events WHERE kind = 'writer_matched' AND detail = 'writer 43'"), 1);
+  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM events WHERE kind = 'writer_lost' AND table_name = 'heartbeat'"), 1);
+  {
+    Connection c(db, Connection::Mode::kReadOnly);
+    const auto summary = nlohmann::json::parse(c.scalar_text("SELECT summary FROM trials WHERE id = 1"));
+    const auto& rs = summary["topics"]["robot_state"];
+    EXPECT_EQ(rs["missing"], 500);
+    EXPECT_EQ(rs["gaps"], 1);
+    EXPECT_EQ(rs["expected"], 2000);
+    EXPECT_EQ(rs["by_reason"]["writer_lost"]["missing"], 500);
+    EXPECT_EQ(rs["by_reason"]["writer_lost"]["estimated"], false);
+    EXPECT_FALSE(summary["topics"]["heartbeat"].contains("by_reason"));
+  }
+  EXPECT_EQ(log.stats().total.writers_lost, 1u);  // heartbeat writers are not streams
+  EXPECT_EQ(log.stats().per_table[0].writer_lost_missing, 500u);
+
+  // Trial 2: writer 43 is lost and nobody takes over before the stop.
+  ASSERT_TRUE(log.start_trial({"s1", 2, "vf"}).ok);
+  for (int i = 2000; i < 2200; ++i) log.push(robot_row_of(i, 43, t0 + std::int64_t{i} * 1'000'000));
+  log.flush();
+  log.writer_event(0, 43, false);
+  r = log.stop_trial("completed", straight());
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NE(r.message.find("(writer_lost (estimated))"), std::string::npos) << r.message;
+  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM gaps WHERE reason = 'writer_lost' AND writer = 43 AND from_seq = 2200 "
+                      "AND estimated = 1 AND trial = 2 AND count > 0 AND detail LIKE '%(the trial stop)%'"),
+            1);
+  r = log.stop_session();
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_NE(r.message.find("2 gaps"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("writer_lost: 2 gaps"), std::string::npos) << r.message;
+}
+
+// A database of the previous schema (no gaps.detail) gets the new columns when reopened.
+TEST(SessionLogger, AnOlderDatabaseGetsTheGapDetailColumns) {
+  ScratchDir d;
+  const auto file = d.path() / "old.sqlite";
+  {
+    Connection c(file, Connection::Mode::kCreate);
+    c.exec("CREATE TABLE gaps (id INTEGER PRIMARY KEY, topic TEXT NOT NULL, table_name TEXT NOT NULL, writer INTEGER NOT NULL, "
+           "from_seq INTEGER NOT NULL, to_seq INTEGER NOT NULL, count INTEGER NOT NULL, detected_ns INTEGER NOT NULL, "
+           "trial INTEGER, reason TEXT NOT NULL)");
+    c.exec("INSERT INTO gaps (topic, table_name, writer, from_seq, to_seq, count, detected_ns, reason) "
+           "VALUES ('avf/robot_state', 'robot_state', 1, 5, 6, 2, 0, 'sequence')");
+  }
+  SessionDatabase db(file, "old", test_tables(), 0);
+  db.begin();
+  db.insert_gap({0, 1, 10, 19, 10, GapReason::kWriterLost, true, "estimated"}, 1, 0);
+  db.commit();
+  EXPECT_EQ(count(file, "SELECT COUNT(*) FROM gaps WHERE estimated = 1 AND detail = 'estimated'"), 1);
+  EXPECT_EQ(count(file, "SELECT COUNT(*) FROM gaps WHERE estimated = 0 AND detail IS NULL"), 1);
+  EXPECT_EQ(db.gap_totals(), "2 gaps, 12 samples missing (sequence: 1 gaps, 2 samples, writer_lost: 1 gaps, 10 samples)");
+}
+
 TEST(SessionLogger, BrokenStateFileIsReportedAndIgnored) {
   ScratchDir d;
   const auto o = options(d);

@@ -10,8 +10,12 @@
 #include <fstream>
 
 #include "avf/path/library.hpp"
+#include "path_test_util.hpp"
+
 namespace avf::path {
 namespace {
+
+using test::error_of;
 
 namespace fs = std::filesystem;
 
@@ -85,6 +89,40 @@ TEST_F(LibraryTest, DeleteAndImport) {
   EXPECT_THROW(lib.import_file(file), PathError);
   EXPECT_EQ(lib.list().size(), 2u);  // nothing added by the malformed import
   fs::remove(file);
+}
+
+// Issue 15: a real path file is hundreds of kilobytes; the bound is 16 MiB, refused
+// before the file is read, and a message never quotes its bytes raw.
+TEST_F(LibraryTest, ImportTakesRealSizesAndRefusesBeyondTheBound) {
+  Library lib(dir_);
+  FitOptions fine;
+  fine.table_step = 5e-5;  // 0.9 turns of a 5 cm circle at 50 um: ~5600 table samples, ~1.7 MB
+  const auto p = Path::fit(arc_demo(0.05, 0.9, 8000), fine);
+  auto j = p.to_json();
+  j["metadata"] = {{"name", "big arc"}};
+  const std::string text = j.dump(1);
+  ASSERT_GT(text.size(), 200'000u) << "the test wants a file of real size";
+  const auto id = lib.import_text(text, "test");
+  EXPECT_EQ(lib.record(id).name, "big arc");
+  EXPECT_NEAR(lib.load(id).length(), p.length(), 0.0);
+
+  // Over the bound: refused by size, from memory and from a file (sparse: not written).
+  const std::string over(kMaxPathFileBytes + 1, ' ');
+  const std::string m = error_of([&] { lib.import_text(over, "cmd"); });
+  EXPECT_NE(m.find("cmd: 16777217 bytes, more than the 16777216 bytes (16 MiB) a path file may have"), std::string::npos)
+      << m;
+  const fs::path sparse = dir_.parent_path() / ("avf_sparse_" + std::to_string(::getpid()) + ".json");
+  { std::ofstream(sparse) << "{}"; }
+  fs::resize_file(sparse, kMaxPathFileBytes + 10);
+  const std::string f = error_of([&] { lib.import_file(sparse); });
+  EXPECT_NE(f.find("the file has 16777226 bytes, more than the 16777216 bytes"), std::string::npos) << f;
+  fs::remove(sparse);
+
+  // Binary instead of JSON: the message escapes what the parser quotes.
+  const std::string b = error_of([&] { lib.import_text(std::string("{\"format\": \x01\xfe\xff}"), "bin"); });
+  EXPECT_NE(b.find("bin: not a JSON path file"), std::string::npos) << b;
+  for (unsigned char c : b) EXPECT_TRUE(c >= 0x20 && c < 0x7f) << int(c) << " in " << b;
+  EXPECT_EQ(lib.list().size(), 1u);
 }
 
 TEST_F(LibraryTest, BrokenFilesAreReportedNotLoaded) {

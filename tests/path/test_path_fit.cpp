@@ -346,6 +346,72 @@ TEST(PathFit, SixtySecondDemonstrationIsFast) {
   EXPECT_LT(ms, 5000.0);  // generous: sanitizer builds are slow
 }
 
+// ---- bounds (issue 15: a 50 MB demonstration ran past 90 s and 4.7 GB) ------------------
+
+// Positions drawn at random in a 10 cm cube at 1 kHz: the tip "travels" kilometres, and
+// everything sized by the length (resampled points, knots, tables) was allocated for it.
+TEST(PathFitBounds, ARandomDemonstrationIsRefusedAtOnce) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 0.1);
+  std::vector<DemoSample> d;
+  for (int i = 0; i < 50000; ++i) d.push_back({i * 1e-3, V(u(rng), u(rng), u(rng)), V(0, 0, 1)});
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string m = error_of([&] { Path::fit(d, FitOptions{}); });
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_NE(m.find("m along the demonstration, more than the 10.0 m a path may be (max_length)"), std::string::npos) << m;
+  EXPECT_LT(ms, 5000.0) << "refused only after " << ms << " ms";  // ~100 ms; generous for sanitizers
+}
+
+TEST(PathFitBounds, MillimetresForMetresAreNamed) {
+  // The 60 s circle of 5 cm radius, written in millimetres: 300 m of travel.
+  const auto d = demo_along([](double th) { return V(50 * std::cos(th), 50 * std::sin(th), 0); },
+                            [](double) { return V(0, 0, 1); }, 0, 0.97 * 2 * kPi, 60000);
+  EXPECT_PATH_ERROR(Path::fit(d, FitOptions{}), "are the positions in metres");
+}
+
+TEST(PathFitBounds, SamplesAndTableSizeAreBounded) {
+  const auto d = demo_along([](double x) { return V(0.4 + x, 0.1, 0.2); }, [](double) { return V(0, 0, 1); }, 0,
+                            0.3, 3000);
+  FitOptions o;
+  o.max_samples = 3000;
+  EXPECT_PATH_ERROR(Path::fit(d, o), "too many samples: the demonstration has 3001 samples, at most 3000 (max_samples)");
+  o = FitOptions{};
+  o.table_step = 1e-7;  // 3 million table samples on 0.3 m
+  EXPECT_PATH_ERROR(Path::fit(d, o), "more than 2000000 (max_table_samples)");
+  o.max_table_samples = 4'000'000;
+  o.table_step = 2e-4;
+  EXPECT_NO_THROW(Path::fit(d, o));
+  FitOptions bad;
+  bad.max_samples = 10;
+  EXPECT_PATH_ERROR(bad.validate(), "FitOptions: max_samples (10) must be at least min_samples (20)");
+  bad = FitOptions{};
+  bad.max_length = 0;
+  EXPECT_PATH_ERROR(bad.validate(), "FitOptions: max_length");
+}
+
+// A real demonstration at the bounds' scale: 1 kHz for 16 minutes, 1 000 000 samples of a
+// hand tracing a 30 cm figure with tremor, fits in about a second.
+TEST(PathFitBounds, TheLargestAcceptedDemonstrationFitsInSeconds) {
+  std::mt19937 rng(9);
+  std::normal_distribution<double> noise(0, 2e-4);
+  std::vector<DemoSample> d;
+  const int n = 1'000'000;
+  d.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    const double t = i * 1e-3, th = 2 * kPi * 0.97 * i / n;
+    V p(0.4 + 0.05 * std::cos(th), 0.05 * std::sin(th), 0.2);
+    p += V(noise(rng), noise(rng), noise(rng));
+    d.push_back({t, p, V(0.1, 0.2, 1)});
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const Path path = Path::fit(d, FitOptions{});
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("[ 1 000 000 samples ] %.3f m, %zu table samples: fitted in %.1f ms\n", path.length(),
+              path.samples().size(), ms);
+  EXPECT_NEAR(path.length(), 0.97 * 2 * kPi * 0.05, 2e-3);
+  EXPECT_LT(ms, 20000.0);  // generous: sanitizer builds are slow
+}
+
 // ---- rejected demonstrations -----------------------------------------------------------
 
 std::vector<DemoSample> straight_demo(int n, double length, const V& axis = V(0, 0, 1)) {

@@ -145,6 +145,44 @@ TEST_F(PathServerCoreTest, ImportTakesTheFileContents) {
   EXPECT_EQ(core.index().entries.size(), 1u);
 }
 
+// Issue 15: the import took at most 4 KiB (the command's string bound); a real path is
+// hundreds of kilobytes. Up to kMaxPathFileBytes is imported, named from its metadata;
+// beyond it, a refusal naming the bound. Names from a command are echoed escaped.
+TEST_F(PathServerCoreTest, ImportTakesRealSizesAndNamesTheBound) {
+  PathServerCore core(options_);
+  std::vector<DemoSample> demo;
+  for (int k = 0; k < 6000; ++k) {
+    const double th = 1.8 * M_PI * k / 5999;
+    demo.push_back({k * 1e-3, Eigen::Vector3d(0.05 * std::cos(th), 0.05 * std::sin(th), 0), Eigen::Vector3d(0, 0, -1)});
+  }
+  auto j = Path::fit(demo, {}).to_json();
+  j["metadata"] = {{"name", "task path"}};
+  const std::string text = j.dump(1);
+  ASSERT_GT(text.size(), 200'000u);
+  auto r = core.handle({Kind::kImport, text});
+  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_EQ(core.index().entries.size(), 1u);
+  EXPECT_EQ(core.index().entries[0].name, "task path");
+  r = core.handle({Kind::kImport, std::string(kMaxPathFileBytes + 1, ' ')});
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("more than the 16777216 bytes (16 MiB) a path file may have"), std::string::npos) << r.message;
+  r = core.handle({Kind::kDelete, "no\x1b[2Jsuch"});
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("no path 'no\\x1b[2Jsuch'"), std::string::npos) << r.message;
+  EXPECT_EQ(core.index().entries.size(), 1u);
+}
+
+// A recording the recorder accepts is never refused by the fit for its size.
+TEST_F(PathServerCoreTest, TheFitTakesEveryRecordingTheRecorderAccepts) {
+  options_.fit.max_samples = 1000;  // below the 3000 samples of the arc
+  options_.max_samples = 5000;
+  PathServerCore core(options_);
+  ASSERT_TRUE(core.handle({Kind::kRecordStart, "arc"}).ok);
+  record_arc(core);
+  const auto r = core.handle({Kind::kRecordStop, ""});
+  EXPECT_TRUE(r.ok) << r.message;
+}
+
 TEST_F(PathServerCoreTest, TheDefaultTaskIsAddedOnlyWhenNothingIsActive) {
   {
     PathServerCore none(options_);

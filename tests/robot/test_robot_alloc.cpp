@@ -14,6 +14,7 @@
 #include "avf/robot/hand_wrench_hold.hpp"
 #include "avf/robot/mode_signal.hpp"
 #include "avf/robot/pedal_gate.hpp"
+#include "avf/robot/responder_presence.hpp"
 #include "avf/robot/sim_reset_request.hpp"
 #include "avf/robot/tick_inputs.hpp"
 #include "closed_loop.hpp"
@@ -123,6 +124,10 @@ TEST(RobotAllocation, TheControlThreadsInputRulesAllocateNothing) {
   avf::Mailbox<FixtureCommandSample> commands;
   avf::Mailbox<HandWrenchSample> wrenches;
   TickInputs inputs;
+  // The waits as robot-driver's main sets them: per input, shorter while its peer is gone.
+  ResponderPresence command_presence, wrench_presence;
+  command_presence.configure({.full_wait_ns = 100'000, .gone_wait_ns = 20'000, .timeouts_to_gone = 1});
+  wrench_presence.configure({.full_wait_ns = 100'000, .gone_wait_ns = 20'000, .timeouts_to_gone = 1});
   HandWrenchHold hand;
   hand.configure({.timeout_ticks = 5, .max_force = 200.0});
   PedalGate pedal;
@@ -137,7 +142,12 @@ TEST(RobotAllocation, TheControlThreadsInputRulesAllocateNothing) {
     if (seq % 3 != 0) commands.put({.seq = seq, .f_ve = {1.0, 0.0, 0.0}, .engaged = true});
     if (seq % 4 != 0) wrenches.put({.seq = seq, .force = {0.5, 0.0, 0.0}, .torque = {}});
     inputs.begin(seq, true);
-    inputs.wait(commands, cmd, wrenches, wrench, avf::monotonic_ns() + 100'000);  // 0.1 ms
+    const std::int64_t t0 = avf::monotonic_ns();
+    const std::int64_t command_wait = command_presence.begin_tick(seq % 7 == 0 ? 0 : 1, commands.events());
+    const std::int64_t wrench_wait = wrench_presence.begin_tick(1, wrenches.events());
+    inputs.wait(commands, cmd, wrenches, wrench, t0 + command_wait, t0 + wrench_wait);  // 0.1 ms or 0.02 ms
+    command_presence.end_tick(inputs.have_command(), commands.events());
+    wrench_presence.end_tick(!inputs.wrench_missed(), wrenches.events());
     const bool ok = hand.accept(wrench);
     if (hand.update(inputs.have_wrench(), seq) == HandWrenchHold::Action::kApply && ok)
       plant.set_hand_wrench(Eigen::Vector3d(wrench.force));

@@ -5,6 +5,9 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include <string>
+#include <vector>
+
 #include "avf/robot/robot_model.hpp"
 
 namespace {
@@ -93,6 +96,54 @@ TEST(RobotModel, RejectsAChainOfTheWrongShape) {
   EXPECT_THROW(m.configure(p), std::runtime_error);
   p.urdf.clear();
   EXPECT_THROW(m.configure(p), avf::config::ConfigError);
+}
+
+// Issue 15: the model's refusals are configuration errors naming the key (the URDF file,
+// base_link or tip_link) so that the service reports them as such (exit 2).
+std::vector<avf::config::Issue> model_issues(const ModelParams& p) {
+  RobotModel m;
+  try {
+    m.configure(p);
+  } catch (const avf::config::ConfigError& e) {
+    return e.issues();
+  } catch (const std::exception& e) {
+    return {{"(not a ConfigError)", e.what()}};
+  }
+  return {};
+}
+
+TEST(RobotModel, AnUnphysicalUrdfIsAConfigurationErrorOnTheUrdfKey) {
+  ModelParams p;
+  p.urdf = std::string(AVF_ROBOT_TEST_DATA) + "/bad_mass_negative.urdf";
+  const auto issues = model_issues(p);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].key, "urdf");
+  // The reason starts with the file, then the link, the value and the rule.
+  EXPECT_EQ(issues[0].reason.rfind(p.urdf.string() + ": link 'link2': mass -1", 0), 0u) << issues[0].reason;
+}
+
+TEST(RobotModel, MissingFramesAreNamedByTheirKey) {
+  ModelParams p;
+  p.urdf = AVF_ROBOT_URDF;
+  p.tip_link = "tool_tip";
+  auto issues = model_issues(p);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].key, "tip_link");
+  EXPECT_NE(issues[0].reason.find("'tool_tip'"), std::string::npos) << issues[0].reason;
+  p.tip_link = "tcp";
+  p.base_link = "base";
+  issues = model_issues(p);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].key, "base_link");
+}
+
+TEST(RobotModel, AWrongShapeIsAConfigurationErrorToo) {
+  ModelParams p;
+  p.urdf = std::string(AVF_ROBOT_TEST_DATA) + "/good_rp.urdf";
+  const auto issues = model_issues(p);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].key, "urdf");
+  EXPECT_NE(issues[0].reason.find("expected 8 moving joints"), std::string::npos) << issues[0].reason;
 }
 
 }  // namespace

@@ -131,5 +131,52 @@ TEST(TickInputs, TickZeroHandshakeReadsAfreshAndAsksForTheWrenchEachTime) {
   EXPECT_FALSE(in.wait_tick_zero(commands, c, wrenches, w, wrench_expected, monotonic_ns() + 5 * kMs));
 }
 
+// One deadline per input (robot-driver, a peer known to be gone): the wait ends once the
+// deadline of every input still missing has passed, not at the first one.
+TEST(TickInputs, WaitWithADeadlinePerInputEndsAtTheLastDeadlineOfWhatIsMissing) {
+  Mailbox<FixtureCommandSample> commands;
+  Mailbox<HandWrenchSample> wrenches;
+  FixtureCommandSample c;
+  HandWrenchSample w;
+  TickInputs in;
+  // The command's publisher is gone (2 ms), the hand wrench comes after 30 ms.
+  std::thread producer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    wrenches.put(wrench(11));
+  });
+  in.begin(11, true);
+  std::int64_t t0 = monotonic_ns();
+  in.wait(commands, c, wrenches, w, t0 + 2 * kMs, t0 + 5000 * kMs);
+  std::int64_t took = monotonic_ns() - t0;
+  producer.join();
+  EXPECT_FALSE(in.have_command());
+  EXPECT_TRUE(in.have_wrench());
+  EXPECT_EQ(in.missed_inputs(), kMissedCommand);
+  EXPECT_GE(took, 25 * kMs);
+  EXPECT_LT(took, 2000 * kMs);  // woken by the wrench, not by its deadline
+  // The wrench's publisher is gone (2 ms), the command comes after 30 ms: waited for.
+  std::thread producer2([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    commands.put(command(12));
+  });
+  in.begin(12, true);
+  t0 = monotonic_ns();
+  in.wait(commands, c, wrenches, w, t0 + 5000 * kMs, t0 + 2 * kMs);
+  took = monotonic_ns() - t0;
+  producer2.join();
+  EXPECT_TRUE(in.have_command());
+  EXPECT_EQ(in.missed_inputs(), kMissedHandWrench);
+  EXPECT_GE(took, 25 * kMs);
+  EXPECT_LT(took, 2000 * kMs);
+  // Both gone: the short deadlines, however long the other would have been.
+  in.begin(13, true);
+  t0 = monotonic_ns();
+  in.wait(commands, c, wrenches, w, t0 + 3 * kMs, t0 + 3 * kMs);
+  took = monotonic_ns() - t0;
+  EXPECT_EQ(in.missed_inputs(), kMissedCommand | kMissedHandWrench);
+  EXPECT_GE(took, 3 * kMs);
+  EXPECT_LT(took, 500 * kMs);
+}
+
 }  // namespace
 }  // namespace avf::robot

@@ -1,16 +1,23 @@
 // URDF -> KDL conversion against a hand computation on the RRP test arm
-// (tests/robot/data/rrp_test.urdf): FK, Jacobian, gravity torque, mass matrix.
+// (tests/robot/data/rrp_test.urdf): FK, Jacobian, gravity torque, mass matrix; and the
+// physical checks on load, one fixture per rule (tests/robot/data/bad_*.urdf).
 #include <gtest/gtest.h>
 
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
+#include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "avf/robot/urdf_chain.hpp"
@@ -167,6 +174,134 @@ TEST(UrdfChain, RejectsWhatItCannotConvert) {
   const std::string floating = R"(<robot name="f"><link name="a"/><link name="b"/>
     <joint name="j" type="floating"><parent link="a"/><child link="b"/></joint></robot>)";
   EXPECT_THROW(urdf_chain_from_string(floating, "a", "b"), std::runtime_error);
+}
+
+// Physical checks (issue 15): each tests/robot/data/bad_*.urdf breaks good_rp.urdf in one
+// place; the refusal names the link or joint, the value and the rule.
+std::string data(const std::string& file) { return std::string(AVF_ROBOT_TEST_DATA) + "/" + file; }
+
+// The message urdf_chain_from_file refuses `file` with, or "(accepted)".
+std::string refusal(const std::string& file, const std::string& base = "base_link",
+                    const std::string& tip = "tcp") {
+  try {
+    urdf_chain_from_file(data(file), base, tip);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+::testing::AssertionResult names(const std::string& message, const std::vector<std::string>& parts) {
+  for (const std::string& part : parts) {
+    if (message.find(part) == std::string::npos)
+      return ::testing::AssertionFailure() << "'" << part << "' not in: " << message;
+  }
+  return ::testing::AssertionSuccess();
+}
+
+TEST(UrdfPhysicalChecks, TheGoodFixtureLoads) {
+  const UrdfChain c = urdf_chain_from_file(data("good_rp.urdf"), "base_link", "tcp");
+  EXPECT_EQ(c.chain.getNrOfJoints(), 2u);
+}
+
+TEST(UrdfPhysicalChecks, MassMustBePositive) {
+  EXPECT_TRUE(names(refusal("bad_mass_negative.urdf"), {"link 'link2'", "mass -1", "must be > 0"}));
+  EXPECT_TRUE(names(refusal("bad_mass_zero.urdf"), {"link 'link1'", "mass 0", "must be > 0"}));
+  // Off the chain, on a fixed branch the chain carries.
+  EXPECT_TRUE(names(refusal("bad_branch_mass.urdf"), {"link 'sensor'", "mass -0.1", "must be > 0"}));
+}
+
+TEST(UrdfPhysicalChecks, InertiaMustBePositiveDefiniteAndATriangle) {
+  EXPECT_TRUE(names(refusal("bad_inertia_not_positive_definite.urdf"),
+                    {"link 'link1'", "inertia", "positive definite", "-0.01"}));
+  EXPECT_TRUE(names(refusal("bad_inertia_triangle.urdf"), {"link 'link1'", "triangle inequality", "0.05"}));
+}
+
+TEST(UrdfPhysicalChecks, ParserMessagesAreErrors) {
+  // urdfdom reports these through console_bridge and keeps the link with a zeroed inertial.
+  EXPECT_TRUE(names(refusal("bad_inertia_unparsed.urdf"), {"link2", "ixx", "not a valid double"}));
+  EXPECT_TRUE(names(refusal("bad_mass_unparsed.urdf"), {"link1", "1,5", "not a float"}));
+  // ... and these it refuses outright: the refusal says why, not only that it failed.
+  EXPECT_TRUE(names(refusal("bad_velocity_missing.urdf"), {"j1", "no velocity"}));
+  EXPECT_TRUE(names(refusal("bad_origin_nan.urdf"), {"j2", "nan"}));
+  EXPECT_TRUE(names(refusal("bad_axis_inf.urdf"), {"j1", "inf"}));
+}
+
+TEST(UrdfPhysicalChecks, ParserMessagesDoNotLeakToTheConsole) {
+  ::testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStdout();
+  const std::string message = refusal("bad_inertia_unparsed.urdf");
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  EXPECT_EQ(err + out, "") << "the refusal carries them: " << message;
+}
+
+TEST(UrdfPhysicalChecks, MovingJointsNeedEffortVelocityAndARange) {
+  EXPECT_TRUE(names(refusal("bad_effort_zero.urdf"), {"joint 'j1'", "effort 0", "must be > 0"}));
+  EXPECT_TRUE(names(refusal("bad_effort_negative.urdf"), {"joint 'j2'", "effort -5", "must be > 0"}));
+  EXPECT_TRUE(names(refusal("bad_velocity_zero.urdf"), {"joint 'j2'", "velocity 0", "must be > 0"}));
+  EXPECT_TRUE(names(refusal("bad_continuous_no_limit.urdf"), {"joint 'j1'", "<limit>", "effort"}));
+  EXPECT_TRUE(names(refusal("bad_limits_inverted.urdf"), {"joint 'j1'", "lower 1", "upper -1"}));
+  EXPECT_TRUE(names(refusal("bad_limits_empty.urdf"), {"joint 'j2'", "lower 0", "upper 0"}));
+  EXPECT_TRUE(names(refusal("bad_damping_negative.urdf"), {"joint 'j1'", "damping -0.1", "must be >= 0"}));
+}
+
+TEST(UrdfPhysicalChecks, EveryMovingJointMustMoveSomeInertia) {
+  EXPECT_TRUE(names(refusal("bad_massless_tip.urdf"), {"joint-space inertia", "joint 'j2'"}));
+}
+
+// urdfdom itself refuses "nan" and "inf" in the text; a model built otherwise (a fuzzer,
+// another front end) is checked for finite values all the same.
+std::string refusal_after(const std::function<void(urdf::ModelInterface&)>& spoil) {
+  std::ifstream in(data("good_rp.urdf"));
+  std::stringstream text;
+  text << in.rdbuf();
+  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(text.str());
+  if (!model) return "(good_rp.urdf does not parse)";
+  spoil(*model);
+  try {
+    avf::robot::urdf_chain_from_model(*model, "base_link", "tcp");
+  } catch (const avf::robot::UrdfError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+TEST(UrdfPhysicalChecks, NonFiniteValuesInAParsedModel) {
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(refusal_after([](urdf::ModelInterface&) {}), "(accepted)");
+  EXPECT_TRUE(names(refusal_after([&](urdf::ModelInterface& m) { m.links_["link2"]->inertial->mass = nan; }),
+                    {"link 'link2'", "mass nan", "must be finite"}));
+  EXPECT_TRUE(names(refusal_after([&](urdf::ModelInterface& m) { m.links_["sensor"]->inertial->iyz = inf; }),
+                    {"link 'sensor'", "inertia iyz inf", "must be finite"}));
+  EXPECT_TRUE(names(refusal_after([&](urdf::ModelInterface& m) { m.links_["link1"]->inertial->origin.position.y = nan; }),
+                    {"link 'link1'", "inertial origin", "nan", "must be finite"}));
+  EXPECT_TRUE(names(refusal_after([&](urdf::ModelInterface& m) {
+                      m.joints_["tool_joint"]->parent_to_joint_origin_transform.rotation.w = nan;
+                    }),
+                    {"joint 'tool_joint'", "origin", "nan", "must be finite"}));
+  EXPECT_TRUE(names(refusal_after([&](urdf::ModelInterface& m) { m.joints_["j1"]->limits->effort = inf; }),
+                    {"joint 'j1'", "effort inf", "must be finite"}));
+  EXPECT_TRUE(names(refusal_after([&](urdf::ModelInterface& m) { m.joints_["j2"]->limits->upper = inf; }),
+                    {"joint 'j2'", "upper inf", "must be finite"}));
+  EXPECT_TRUE(names(refusal_after([&](urdf::ModelInterface& m) { m.joints_["j1"]->dynamics->friction = nan; }),
+                    {"joint 'j1'", "friction nan", "must be finite"}));
+  EXPECT_TRUE(names(refusal_after([&](urdf::ModelInterface& m) { m.joints_["j2"]->axis.x = nan; }),
+                    {"joint 'j2'", "axis", "nan"}));
+}
+
+TEST(UrdfPhysicalChecks, NamesFromTheFileArePrintedAsAscii) {
+  const std::string message = refusal_after([](urdf::ModelInterface& m) {
+    m.links_["link2"]->name = std::string("link\x01\xff", 6);
+    m.links_["link2"]->inertial->mass = -1;
+  });
+  EXPECT_TRUE(names(message, {"link 'link\\x01\\xff'", "mass -1"}));
+}
+
+TEST(UrdfPhysicalChecks, TheChainIsTheOneNamed) {
+  EXPECT_TRUE(names(refusal("good_rp.urdf", "base_link", "tool"), {"tip link 'tool'", "no link"}));
+  EXPECT_TRUE(names(refusal("good_rp.urdf", "base", "tcp"), {"base link 'base'", "no link"}));
+  EXPECT_TRUE(names(refusal("good_rp.urdf", "tcp", "link1"), {"'link1'", "not below", "'tcp'"}));
 }
 
 }  // namespace

@@ -43,6 +43,11 @@ add_test(NAME myo_bridge_over_pty_dds
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/myo_bridge_pty_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
           ${_qos} ${PROJECT_SOURCE_DIR}/tests/emg/data/libemg_emg_data_myo.csv)
 set_tests_properties(myo_bridge_over_pty_dds PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=143")
+# The same with garbage on the port: counted in the heartbeat, a warning every 10 s.
+add_test(NAME myo_bridge_garbage_on_pty
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/myo_bridge_garbage_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${_qos} ${PROJECT_SOURCE_DIR}/tests/emg/data/libemg_emg_data_myo.csv)
+set_tests_properties(myo_bridge_garbage_on_pty PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=158")
 
 # experiment-logger over real DDS: sessions, trials, a 1 kHz stream without gaps, metrics,
 # vfctl export; and SIGKILL of the logger in the middle of a trial. The publisher is a
@@ -58,6 +63,13 @@ set_tests_properties(logger_e2e PROPERTIES LABELS wiring TIMEOUT 180
   ENVIRONMENT "AVF_DOMAIN_ID=146;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
 set_tests_properties(logger_sigkill PROPERTIES LABELS wiring TIMEOUT 180
   ENVIRONMENT "AVF_DOMAIN_ID=147;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
+# The outages in the record: a publisher killed and restarted twice during a trial (gaps
+# with reason writer_lost, counted in the summaries), then the logger itself.
+add_test(NAME logger_outages
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/logger_outage_test.sh $<TARGET_FILE:avf-experiment-logger>
+          $<TARGET_FILE:avf-vfctl> $<TARGET_FILE:avf_logger_test_publisher> ${PROJECT_SOURCE_DIR})
+set_tests_properties(logger_outages PROPERTIES LABELS wiring TIMEOUT 180
+  ENVIRONMENT "AVF_DOMAIN_ID=156;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
 
 # robot-driver through real processes: lockstep = real time, watchdog, rejected commands.
 add_executable(driver_responder driver_responder.cpp)
@@ -67,6 +79,21 @@ add_test(NAME robot_driver_clock_and_watchdog
           $<TARGET_FILE:driver_responder> $<TARGET_FILE:avf-vfctl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(robot_driver_clock_and_watchdog PROPERTIES LABELS wiring TIMEOUT 240
   ENVIRONMENT "AVF_DOMAIN_ID=150")
+# The watchdog in lockstep: a SIGKILLed responder makes the driver SAFE after exactly
+# missed_ticks_to_safe ticks within a second of wall clock; a new one makes it ACTIVE again.
+add_test(NAME robot_driver_lockstep_watchdog
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robot_driver_lockstep_watchdog_test.sh $<TARGET_FILE:avf-robot-driver>
+          $<TARGET_FILE:driver_responder> ${PROJECT_SOURCE_DIR})
+set_tests_properties(robot_driver_lockstep_watchdog PROPERTIES LABELS wiring TIMEOUT 180
+  ENVIRONMENT "AVF_DOMAIN_ID=155")
+
+# --check-config runs what the start runs: bad URDFs and QoS files make both exit 2 with
+# the same message naming the key; the good configuration is valid and starts.
+add_test(NAME config_check_robot_driver
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/config_check_test.sh $<TARGET_FILE:avf-robot-driver>
+          $<TARGET_FILE:avf-vfctl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(config_check_robot_driver PROPERTIES LABELS wiring TIMEOUT 180
+  ENVIRONMENT "AVF_DOMAIN_ID=161;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
 
 # path-server with real processes: a demonstration recorded in simulation, restart
 # republishing the same active path, a late fixture-controller receiving it.
@@ -74,6 +101,11 @@ add_test(NAME path_server_wiring
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/path_server_wiring_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(path_server_wiring PROPERTIES LABELS wiring TIMEOUT 300 ENVIRONMENT "AVF_DOMAIN_ID=152")
+# vfctl path import of real path files (~200 KB, ~2 MB) over DDS into path-server.
+add_test(NAME path_import_wiring
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/path_import_wiring_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(path_import_wiring PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=157")
 
 # vfctl's offline commands (no DDS): path fit and fixture replay on files.
 add_test(NAME vfctl_offline_fit_and_replay
@@ -82,3 +114,9 @@ set_tests_properties(vfctl_offline_fit_and_replay PROPERTIES LABELS unit TIMEOUT
 
 # An external tool of another DDS vendor (Cyclone DDS) subscribing to our topics.
 add_subdirectory(external)
+
+# Every command acknowledged (issue 15): vfctl against robot-driver, fixture-controller and
+# experiment-logger: refusals with reasons, the force budget, revisions, a restart.
+add_test(NAME vfctl_commands_acknowledged
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vfctl_commands_test.sh $<TARGET_FILE_DIR:avf-vfctl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(vfctl_commands_acknowledged PROPERTIES LABELS wiring TIMEOUT 240 ENVIRONMENT "AVF_DOMAIN_ID=167")

@@ -7,13 +7,18 @@
 //
 // usage: driver_responder --ticks N [--out FILE.csv] [--silent FROM:TO] [--nan-at K,K,...]
 //                         [--huge-at K,...] [--no-wrench] [--timeout S] [--replay-missed FILE.csv]
+//                         [--observe]
 // --circle R,T: instead of the scripted push, a stiff hand (2000 N/m, 60 N*s/m) leads the
 //   tip around a horizontal circle of radius R [m] and period T [s] of simulated time,
 //   starting at the first tip position (the circle's centre is R to its -x side), with
 //   zero fixture force: a kinesthetic demonstration along a known curve.
 // --replay-missed: stay silent (command and/or wrench) exactly at the ticks where the run
 // recorded in FILE.csv missed them (its missed_inputs column), to reproduce that run.
-// Prints "ticks T wall_s W rate_hz R" and exits 0 once state N-1 was answered.
+// --observe: no writers at all (the driver's readers must not count it as a peer): only
+//   records the states, with the wall clock (CLOCK_REALTIME, like `date +%s%N`) at which
+//   each arrived (column recv_ns), and prints "mode M seq K recv_ns T" whenever the mode
+//   changes and "seen K" every 1000 states, flushed (for a script to wait on).
+// Prints "ticks T wall_s W rate_hz R" and exits 0 once state N-1 was answered (seen).
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -25,6 +30,7 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -53,7 +59,14 @@ struct Row {
   double f_h[3];
   bool in_contact;
   std::uint32_t missed_inputs;
+  std::int64_t recv_ns;  // CLOCK_REALTIME at reception
 };
+
+std::int64_t realtime_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
 
 }  // namespace
 
@@ -64,7 +77,7 @@ int main(int argc, char** argv) {
   std::string out_path;
   std::uint64_t silent_from = 0, silent_to = 0;
   std::set<std::uint64_t> nan_at, huge_at, quiet_command, quiet_wrench;
-  bool wrench = true;
+  bool wrench = true, observe = false;
   double circle_r = 0, circle_T = 0;
   double timeout_s = 120;
   for (int i = 1; i < argc; ++i) {
@@ -86,6 +99,7 @@ int main(int argc, char** argv) {
     } else if (a == "--nan-at") nan_at = parse_list(next());
     else if (a == "--huge-at") huge_at = parse_list(next());
     else if (a == "--no-wrench") wrench = false;
+    else if (a == "--observe") observe = true;
     else if (a == "--timeout") timeout_s = std::stod(next());
     else if (a == "--circle") {
       const std::string v = next();
@@ -119,8 +133,13 @@ int main(int argc, char** argv) {
   po.domain_id = domain_env ? std::atoi(domain_env) : 0;
   po.name = "driver-responder";
   dds::Participant participant(po);
-  dds::Writer<msg::FixtureCommand> command_writer(participant);
-  dds::Writer<msg::HandWrench> wrench_writer(participant);
+  std::optional<dds::Writer<msg::FixtureCommand>> command_writer;
+  std::optional<dds::Writer<msg::HandWrench>> wrench_writer;
+  if (!observe) {
+    command_writer.emplace(participant);
+    wrench_writer.emplace(participant);
+  }
+  int last_mode = -1;
 
   std::vector<Row> rows(static_cast<std::size_t>(ticks));
   std::vector<char> seen(static_cast<std::size_t>(ticks), 0);
@@ -136,12 +155,22 @@ int main(int argc, char** argv) {
 
   dds::Reader<msg::RobotState> state_reader(participant, [&](const msg::RobotState& s, const auto&) {
     const std::uint64_t k = s.seq();
+    const std::int64_t recv_ns = realtime_ns();
+    if (observe) {
+      if (static_cast<int>(s.mode()) != last_mode) {
+        last_mode = static_cast<int>(s.mode());
+        std::printf("mode %d seq %llu recv_ns %lld\n", last_mode, static_cast<unsigned long long>(k),
+                    static_cast<long long>(recv_ns));
+      }
+      if (k % 1000 == 0) std::printf("seen %llu\n", static_cast<unsigned long long>(k));
+      std::fflush(stdout);
+    }
     if (!have_origin) {
       for (int i = 0; i < 3; ++i) origin[i] = s.tip_position()[static_cast<std::size_t>(i)];
       have_origin = true;
     }
     const bool silent = k >= silent_from && k < silent_to;
-    if (wrench && !quiet_wrench.count(k)) {
+    if (wrench_writer && wrench && !quiet_wrench.count(k)) {
       const double t = 1e-3 * static_cast<double>(k);
       hw.stamp_ns(s.stamp_ns());
       hw.seq(k);
@@ -159,9 +188,9 @@ int main(int argc, char** argv) {
         hw.force({2.0 * std::sin(2.0 * M_PI * 0.5 * t), 2.0 * (1.0 - std::cos(2.0 * M_PI * 0.5 * t)), 0.0});
       }
       hw.torque({0.0, 0.0, 0.0});
-      wrench_writer.write(hw);
+      wrench_writer->write(hw);
     }
-    if (!silent && !quiet_command.count(k)) {
+    if (command_writer && !silent && !quiet_command.count(k)) {
       cmd.stamp_ns(s.stamp_ns());
       cmd.seq(k);
       cmd.engaged(true);
@@ -170,7 +199,7 @@ int main(int argc, char** argv) {
         cmd.f_ve()[i] = circle_r > 0 ? 0.0 : -300.0 * (s.tip_position()[i] - origin[i]);
       if (nan_at.count(k)) cmd.f_ve()[0] = std::nan("");
       if (huge_at.count(k)) cmd.f_ve()[2] = 1e5;
-      command_writer.write(cmd);
+      command_writer->write(cmd);
     }
     if (k < ticks) {
       Row& r = rows[static_cast<std::size_t>(k)];
@@ -184,6 +213,7 @@ int main(int argc, char** argv) {
       }
       r.in_contact = s.in_contact();
       r.missed_inputs = s.missed_inputs();
+      r.recv_ns = recv_ns;
       if (!seen[static_cast<std::size_t>(k)]) {
         seen[static_cast<std::size_t>(k)] = 1;
         const auto n = answered.fetch_add(1) + 1;
@@ -214,12 +244,13 @@ int main(int argc, char** argv) {
               wall > 0 ? static_cast<double>(n - 1) / wall : 0.0);
   if (!out_path.empty()) {
     std::ofstream f(out_path);
-    f << "seq,stamp_ns,mode,tip_x,tip_y,tip_z,f_ve_x,f_ve_y,f_ve_z,f_h_x,f_h_y,f_h_z,in_contact,missed_inputs\n";
+    // missed_inputs stays the last column (--replay-missed reads it there).
+    f << "seq,stamp_ns,recv_ns,mode,tip_x,tip_y,tip_z,f_ve_x,f_ve_y,f_ve_z,f_h_x,f_h_y,f_h_z,in_contact,missed_inputs\n";
     f.precision(17);
     for (std::size_t i = 0; i < rows.size(); ++i) {
       if (!seen[i]) continue;
       const Row& r = rows[i];
-      f << r.seq << ',' << r.stamp_ns << ',' << r.mode << ',' << r.tip[0] << ',' << r.tip[1] << ','
+      f << r.seq << ',' << r.stamp_ns << ',' << r.recv_ns << ',' << r.mode << ',' << r.tip[0] << ',' << r.tip[1] << ','
         << r.tip[2] << ',' << r.f_ve[0] << ',' << r.f_ve[1] << ',' << r.f_ve[2] << ',' << r.f_h[0] << ','
         << r.f_h[1] << ',' << r.f_h[2] << ',' << (r.in_contact ? 1 : 0) << ',' << r.missed_inputs << '\n';
     }

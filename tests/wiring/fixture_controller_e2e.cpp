@@ -48,12 +48,28 @@ int main() {
     std::lock_guard lock(m);
     telemetry_path_version = s.path_version();
   });
-  // Refusals of live parameter sets (the force checks below show they were not applied).
-  std::vector<std::string> refusals;
-  dds::Reader<msg::Diagnostic> diagnostic_reader(participant, [&](const msg::Diagnostic& d, const auto&) {
+  // The answers to live parameter requests, by request id (the force checks below show
+  // what was applied).
+  std::map<std::uint64_t, msg::CommandReply> replies;
+  dds::Reader<msg::CommandReply> reply_reader(participant, [&](const msg::CommandReply& r, const auto&) {
     std::lock_guard lock(m);
-    if (d.code().to_string() == "parameters_rejected") refusals.push_back(d.message().to_string());
+    replies.emplace(r.command_id(), r);
+    cv.notify_all();
   });
+  // This program plays robot-driver: its force budget (latched), as the driver publishes it.
+  dds::Writer<msg::ForceBudget> budget_writer(participant);
+  {
+    msg::ForceBudget b;
+    b.source("robot-driver");
+    b.f_ve_limit(20.0);
+    b.f_ve_rate_limit(500.0);
+    b.f_ve_reject(50.0);
+    b.period_s(0.001);
+    b.tip_mass_min(0.4);
+    b.k_max(40000.0);
+    b.d_max(200.0);
+    budget_writer.write(b);
+  }
   dds::Writer<msg::RobotState> state_writer(participant);
   dds::Writer<msg::Path> path_writer(participant);
 
@@ -105,8 +121,8 @@ int main() {
   for (int i = 0; i < 200; ++i) send(0.05, -0.0025, 0);  // engage 1 mm outside: corridor widens, no force
   const std::uint64_t b0 = seq;
   for (int i = 0; i < 300; ++i) send(0.05, -0.0035, 0);  // 1 mm beyond the widened boundary
-  // Live parameters: revision 2 doubles k_b (3.0 N expected); revision 3 is invalid and
-  // must be rejected, keeping revision 2.
+  // Live parameters: revision 2 doubles k_b (3.0 N expected); the invalid ones after it
+  // must be refused, keeping it.
   dds::Writer<msg::FixtureParameters> params_writer(participant);
   msg::FixtureParameters live;
   {
@@ -121,27 +137,78 @@ int main() {
     pcv.wait_for(l, 5s, [&] { return have; });
     check(have && live.revision() == 1 && live.k_b() == 1500.0, "the controller latches its parameters (revision 1, k_b 1500)");
   }
+  // Every request is answered (issue 15, item 2): sent, then re-sent with the same
+  // request id until its reply arrives, as vfctl does.
+  std::uint64_t next_request = 1000;
+  auto request = [&](msg::FixtureParameters set) -> std::string {
+    set.request_id(++next_request);
+    set.requester("fixture-e2e");
+    for (int attempt = 0; attempt < 12; ++attempt) {
+      params_writer.write(set);
+      std::unique_lock lock(m);
+      if (cv.wait_for(lock, 250ms, [&] { return replies.count(set.request_id()) > 0; })) {
+        const auto& r = replies.at(set.request_id());
+        return std::string(r.ok() ? "ok: " : "refused: ") + r.message().to_string();
+      }
+    }
+    return "no reply";
+  };
+  auto expect_reply = [&](const std::string& got, const std::string& want, const std::string& what) {
+    check(got == want, what + " (reply '" + got + "')");
+  };
   live.revision(2);
   live.k_b(3000.0);
-  params_writer.write(live);
+  expect_reply(request(live), "ok: revision 2 applied", "live k_b 3000 is applied and acknowledged");
   for (int i = 0; i < 300; ++i) send(0.05, -0.0035, 0);
   const std::uint64_t p0 = seq;
   live.revision(3);
   live.k_b(-1.0);
-  params_writer.write(live);
+  expect_reply(request(live), "refused: revision 3 refused, keeping revision 2: k_b: value -1 is out of range (0, inf)",
+               "a negative stiffness is refused with the key and the reason");
   for (int i = 0; i < 100; ++i) send(0.05, -0.0035, 0);
-  // Live sets are held to the configuration's bounds (issue 14, defect 5): a 100 N
-  // saturation (revision 4) and a 1 m corridor (revision 5, which would null the force
-  // checked below) are refused with the key and the reason.
+  // Live sets are held to the configuration's bounds (issue 14, defect 5) and to the
+  // robot's force budget (issue 15, item 1): the sequence that drove the robot into FAULT
+  // (f_max 45 N with k 1e9, then f_max 100 N) is refused, and the restore that follows
+  // is applied and acknowledged.
   live.revision(4);
-  live.k_b(3000.0);
-  live.f_max(100.0);
-  params_writer.write(live);
-  for (int i = 0; i < 100; ++i) send(0.05, -0.0035, 0);
+  live.f_max(45.0);
+  live.k_b(1e9);
+  expect_reply(request(live),
+               "refused: revision 4 refused, keeping revision 2: f_ve_max (field f_max): value 45 is out of range "
+               "(0, 20]",
+               "f_max 45 N with k_b 1e9 is refused (the file's bound first)");
   live.revision(5);
+  live.f_max(100.0);
+  expect_reply(request(live),
+               "refused: revision 5 refused, keeping revision 2: f_ve_max (field f_max): value 100 is out of range "
+               "(0, 20]",
+               "f_max 100 N is refused with the key and the reason");
+  live.revision(6);
+  live.f_max(20.0);
+  expect_reply(request(live),
+               "refused: revision 6 refused, keeping revision 2: k_b: value 1e+09 N/m exceeds robot-driver's stable "
+               "stiffness 40000 N/m; k_b: value 1e+09 N/m needs d_b >= 2e+06 N*s/m at a 1 ms period (k T <= 0.5 d), "
+               "d_b is 15",
+               "k_b 1e9 within the force limit is refused by the budget's stiffness bound");
+  live.revision(7);
   live.f_max(10.0);
+  live.k_b(1e9);
   live.delta_bar_b(1.0);
-  params_writer.write(live);
+  expect_reply(request(live).substr(0, 40), "refused: revision 7 refused, keeping rev",
+               "a 1 m corridor is refused");
+  // The restore is applied; the same revision again is from the past.
+  live.revision(8);
+  live.k_b(3000.0);
+  live.delta_bar_b(0.0015);
+  expect_reply(request(live), "ok: revision 8 applied", "the restore after the refusals is applied and acknowledged");
+  live.revision(8);
+  expect_reply(request(live), "refused: revision 8 is not newer than revision 8 in force, keeping revision 8 (ask "
+                              "with a revision above 8)",
+               "a revision that is not newer is refused with its reason");
+  // The revision cannot wrap: the largest is refused, and later updates still apply.
+  live.revision(4294967295u);
+  check(request(live).rfind("refused: revision 4294967295 is the last one", 0) == 0,
+        "revision 4294967295 is refused, the counter never wraps");
   for (int i = 0; i < 100; ++i) send(0.05, -0.0035, 0);
   const std::uint64_t c0 = seq;
   for (int i = 0; i < 50; ++i) send(std::nan(""), 0, 0);  // invalid state
@@ -191,18 +258,8 @@ int main() {
   for (std::uint64_t q = p0 - 50; q < c0; ++q) {
     if (auto* c = force_at(q)) { ++seen_p; good_p += std::abs(c->f_ve()[1] - 3.0) < 1e-6; }
   }
-  check(seen_p > 0 && good_p == seen_p, "live k_b = 3000 applied (f = 3.0 N) and the invalid revision 3 ignored (" +
+  check(seen_p > 0 && good_p == seen_p, "live k_b = 3000 applied (f = 3.0 N) and every refused revision left it in force (" +
                                             std::to_string(good_p) + "/" + std::to_string(seen_p) + ")");
-  auto refused = [&](const std::string& text) {
-    for (const auto& r : refusals) {
-      if (r.find(text) != std::string::npos) return true;
-    }
-    return false;
-  };
-  check(refused("revision 4 rejected, keeping 2: f_ve_max (field f_max): value 100 is out of range (0, 20]"),
-        "a live f_max of 100 N is refused with the key and the reason");
-  check(refused("revision 5 rejected, keeping 2: delta_bar_b: value 1 is out of range (0, 0.1]"),
-        "a live corridor of 1 m is refused with the key and the reason");
   std::size_t zero_c = 0, seen_c = 0;
   for (std::uint64_t q = c0; q < d0; ++q) {
     if (auto* c = force_at(q)) { ++seen_c; zero_c += c->f_ve()[1] == 0.0 && !c->engaged(); }

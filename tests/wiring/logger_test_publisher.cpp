@@ -4,10 +4,20 @@
 // metrics have analytic values (tracking error = offset; |f_h . e_n| = FN, |f_h . e_b| = FB).
 //
 //   avf_logger_test_publisher TASK.json --offset M [--speed M/S] [--seconds S] [--rate HZ] [--marks 1]
+//                             [--topics all|robot|fixture] [--tick-base NS] [--activation HZ]
 //
 // --marks 1: instead of tracing, visit the task's targets in turn: 150 ms lifted 5 mm
 // above the plane, then 200 ms pressed (2 N) at the target centre moved `offset` across the
 // path in the plane (Task 2's marks; the binormal error is offset * |P e_b|).
+//
+// --topics robot: RobotState only (as robot-driver); fixture: FixtureCommand and
+// FixtureState only (as fixture-controller); all (default): the three.
+// --tick-base NS: the first seq is the tick of the wall clock (CLOCK_REALTIME - NS, in
+// periods) at start instead of 0, so that two processes started with the same NS share
+// the tick numbering, and a restarted one continues it (a restarted fixture-controller
+// answers the driver's current tick): the logger's publisher-restart test.
+// --activation HZ: also an Activation stream at HZ with its own seq from 0 (as
+// intent-estimator: a restarted publisher counts from 0 again).
 //
 // Runs until SIGTERM/SIGINT (or S seconds); sleeps to absolute deadlines. Prints
 // "published N" (samples per topic) on exit.
@@ -15,8 +25,11 @@
 #include <time.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
+#include <string>
 
 #include "avf/dds/participant.hpp"
 #include "avf/path/tasks.hpp"
@@ -33,12 +46,22 @@ int main(int argc, char** argv) {
     std::cerr << "usage: avf_logger_test_publisher TASK.json --offset M [--speed M/S] [--seconds S] [--rate HZ]\n";
     return 2;
   }
-  double offset = 1e-3, speed = 0.02, seconds = 0, rate = 1000;
+  double offset = 1e-3, speed = 0.02, seconds = 0, rate = 1000, activation_hz = 0;
   bool marks = false;
+  std::string topics = "all";
+  long long tick_base = -1;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     const double v = std::atof(argv[i + 1]);
-    if (a == "--offset") offset = v;
+    if (a == "--topics") {
+      topics = argv[i + 1];
+      if (topics != "all" && topics != "robot" && topics != "fixture") {
+        std::cerr << "--topics must be all, robot or fixture\n";
+        return 2;
+      }
+    } else if (a == "--tick-base") tick_base = std::atoll(argv[i + 1]);
+    else if (a == "--activation") activation_hz = v;
+    else if (a == "--offset") offset = v;
     else if (a == "--speed") speed = v;
     else if (a == "--seconds") seconds = v;
     else if (a == "--rate") rate = v;
@@ -56,12 +79,21 @@ int main(int argc, char** argv) {
   o.domain_id = dom ? std::atoi(dom) : 0;
   o.name = "logger-test-publisher";
   avf::dds::Participant participant(o);
-  avf::dds::Writer<avf::msg::RobotState> rs_writer(participant);
-  avf::dds::Writer<avf::msg::FixtureCommand> cmd_writer(participant);
-  avf::dds::Writer<avf::msg::FixtureState> fs_writer(participant);
+  std::optional<avf::dds::Writer<avf::msg::RobotState>> rs_writer;
+  std::optional<avf::dds::Writer<avf::msg::FixtureCommand>> cmd_writer;
+  std::optional<avf::dds::Writer<avf::msg::FixtureState>> fs_writer;
+  std::optional<avf::dds::Writer<avf::msg::Activation>> act_writer;
+  if (topics != "fixture") rs_writer.emplace(participant);
+  if (topics != "robot") {
+    cmd_writer.emplace(participant);
+    fs_writer.emplace(participant);
+  }
+  if (activation_hz > 0) act_writer.emplace(participant);
   avf::msg::RobotState rs;
   avf::msg::FixtureCommand cmd;
   avf::msg::FixtureState fs;
+  avf::msg::Activation act;
+  std::uint64_t act_seq = 0;
   rs.enabled(true);
   rs.mode(avf::msg::ROBOT_MODE_ACTIVE);
   rs.in_contact(true);
@@ -70,8 +102,16 @@ int main(int argc, char** argv) {
   timespec next{};
   clock_gettime(CLOCK_MONOTONIC, &next);
   std::uint64_t seq = 0;
+  if (tick_base >= 0) {
+    timespec now{};
+    clock_gettime(CLOCK_REALTIME, &now);
+    const long long ns = static_cast<long long>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
+    seq = static_cast<std::uint64_t>((ns - tick_base) / period_ns);
+  }
+  const std::uint64_t first_seq = seq;
+  const auto act_every = activation_hz > 0 ? static_cast<std::uint64_t>(std::llround(rate / activation_hz)) : 0;
   avf::path::Frame f;
-  const std::uint64_t limit = seconds > 0 ? static_cast<std::uint64_t>(seconds * rate) : ~0ull;
+  const std::uint64_t limit = seconds > 0 ? first_seq + static_cast<std::uint64_t>(seconds * rate) : ~0ull;
   while (!g_stop.load() && seq < limit) {
     const double t = static_cast<double>(seq) / rate;
     // Back and forth along the open path, away from its ends.
@@ -102,16 +142,22 @@ int main(int argc, char** argv) {
     rs.tip_position({tip.x(), tip.y(), tip.z()});
     rs.tool_axis({f.e_n.x(), f.e_n.y(), f.e_n.z()});
     rs.f_h({force.x(), force.y(), force.z()});
-    rs_writer.write(rs);
+    if (rs_writer) rs_writer->write(rs);
     cmd.stamp_ns(stamp);
     cmd.seq(seq);
     cmd.engaged(true);
-    cmd_writer.write(cmd);
+    if (cmd_writer) cmd_writer->write(cmd);
     fs.stamp_ns(stamp);
     fs.seq(seq);
     fs.s(s);
     fs.x_d({f.position.x(), f.position.y(), f.position.z()});
-    fs_writer.write(fs);
+    if (fs_writer) fs_writer->write(fs);
+    if (act_writer && (seq - first_seq) % act_every == 0) {
+      act.stamp_ns(stamp);
+      act.seq(act_seq++);
+      act.gamma(0.5);
+      act_writer->write(act);
+    }
     ++seq;
     next.tv_nsec += period_ns;
     while (next.tv_nsec >= 1'000'000'000) {
@@ -120,6 +166,6 @@ int main(int argc, char** argv) {
     }
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
   }
-  std::cout << "published " << seq << std::endl;
+  std::cout << "published " << seq - first_seq << std::endl;
   return 0;
 }

@@ -131,4 +131,66 @@ echo '{"k_b": -3}' > "$tmp/badparams.json"
 msg=$("$vfctl" fixture replay --path "$tmp/path.json" --params "$tmp/badparams.json" "$tmp/traj.csv" -o "$tmp/o.csv" 2>&1) \
   && fail "accepted k_b = -3"
 grep -q "k_b" <<<"$msg" || fail "message: $msg"
+
+# Issue 15, item 7: the fit is bounded. Positions drawn at random in a 10 cm cube (the
+# tip "travels" kilometres): refused at once naming max_length (it once ran past 90 s and
+# 4.7 GB); a file over 256 MiB is refused before it is read.
+awk 'BEGIN { print "t,x,y,z,ax,ay,az"; srand(2);
+  for (k = 0; k < 200000; k++) printf "%.4f,%.9f,%.9f,%.9f,0,0,1\n", k / 1000, rand() * 0.1, rand() * 0.1, rand() * 0.1 }' \
+  > "$tmp/random.csv"
+start=$(date +%s.%N)
+msg=$(timeout 60 "$vfctl" path fit "$tmp/random.csv" -o "$tmp/x.json" 2>&1) && fail "accepted a random demonstration"
+secs=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN { print b - a }')
+grep -q "(max_length): are the positions in metres" <<<"$msg" || fail "random demonstration: $msg"
+awk -v s="$secs" 'BEGIN { exit !(s < 10) }' || fail "the random demonstration took $secs s to refuse"
+echo "ok: refused in $secs s: $msg"
+truncate -s 300M "$tmp/huge.csv"
+msg=$("$vfctl" path fit "$tmp/huge.csv" -o "$tmp/x.json" 2>&1) && fail "accepted a 300 MB file"
+grep -q "the file has 314572800 bytes, more than the 268435456 bytes this reader accepts" <<<"$msg" || fail "huge: $msg"
+echo "ok: refused: $msg"
+rm -f "$tmp/huge.csv" "$tmp/random.csv"
+
+# Item 9: numbers are decimal and lines are the file's; messages quote input escaped.
+printf 't,x,y,z,ax,ay,az\n0,0x10,0,0,0,0,1\n' > "$tmp/hex.csv"
+msg=$("$vfctl" path fit "$tmp/hex.csv" -o "$tmp/x.json" 2>&1) && fail "accepted 0x10"
+grep -q "line 2, column 'x': '0x10' is not a decimal number" <<<"$msg" || fail "hex: $msg"
+printf 't,x,y,z,ax,ay,az\n0,\001\033[2J\377,0,0,0,0,1\n' > "$tmp/binary.csv"
+msg=$("$vfctl" path fit "$tmp/binary.csv" -o "$tmp/x.json" 2>&1) && fail "accepted binary"
+LC_ALL=C grep -q '[^ -~]' <<<"$msg" && fail "raw bytes in the message: $(od -c <<<"$msg" | head -3)"
+grep -qF "'\x01\x1b[2J\xff' is not a decimal number" <<<"$msg" || fail "binary: $msg"
+echo "ok: refused with the input escaped: $msg"
+echo '{"processing": {}}' > "$tmp/emg.json"
+{ echo "# avf-emg-recording v1; sample_rate_hz=200"; echo "t,seq,ch0,ch1,ch2,ch3,ch4,ch5,ch6,ch7"
+  awk 'BEGIN { for (k = 0; k < 1000; k++) printf "%.3f,%d,1,2,3,4,5,6,7,8\n", k * 0.005, k }'
+  echo "5.000,1000,1,2,3,4,5,6,7,300"; } > "$tmp/emg_range.csv"
+msg=$("$vfctl" emg process "$tmp/emg_range.csv" --config "$tmp/emg.json" -o "$tmp/emg_out.csv" 2>&1) \
+  && fail "emg process accepted 300"
+grep -q "line 1003, column 'ch7': 300 is not an integer in \[-128, 127\]" <<<"$msg" || fail "emg range: $msg"
+echo "ok: $msg"
+sed 's/^5.000,1000,1,2,3,4,5,6,7,300$/5.000,1000,0x10,2,3,4,5,6,7,8/' "$tmp/emg_range.csv" > "$tmp/emg_hex.csv"
+msg=$("$vfctl" emg process "$tmp/emg_hex.csv" --config "$tmp/emg.json" -o "$tmp/emg_out.csv" 2>&1) \
+  && fail "emg process accepted 0x10"
+grep -q "line 1003, column 'ch0': '0x10' is not a decimal number" <<<"$msg" || fail "emg hex: $msg"
+echo "ok: $msg"
+
+# Item 9: a replayed trajectory holds physical values, in time order; the line is named.
+replay_refused() {  # replay_refused WHAT SED-EXPRESSION EXPECTED
+  sed "$2" "$tmp/traj.csv" > "$tmp/badtraj.csv"
+  msg=$("$vfctl" fixture replay --path "$tmp/path.json" "$tmp/badtraj.csv" -o "$tmp/o.csv" 2>&1) && fail "replay accepted $1"
+  grep -qF "$3" <<<"$msg" || fail "$1: $msg"
+  echo "ok: refused $1: $msg"
+}
+replay_refused "gamma = 5" '51s/,0.1$/,5/' "badtraj.csv: line 51, column 'gamma': 5 is outside [0, 1]"
+replay_refused "f = 1e300" '61s/,0,0,0,0.1$/,1e300,0,0,0.1/' "line 61, column 'fx,fy,fz': |f| = 1e+300 N, more than 200 N"
+replay_refused "|v| = 50 m/s" '71s/,0,0,0,0,0,0,0.1$/,50,0,0,0,0,0,0.1/' "line 71, column 'vx,vy,vz': |v| = 50 m/s, more than 5 m/s"
+replay_refused "time backwards" '81s/^0.079,/0.001,/' "line 81, column 't': time goes backwards (0.001 s after 0.078 s)"
+[ ! -e "$tmp/o.csv" ] || fail "a refused replay wrote its output"
+
+# Item 9: a path file beyond the 16 MiB bound is refused by vfctl before anything is sent
+# (no DDS needed); path-server applies the same bound (tests/wiring/path_import_wiring_test.sh).
+truncate -s 17M "$tmp/huge.json"
+msg=$("$vfctl" path import "$tmp/huge.json" 2>&1) && fail "path import accepted 17 MB"
+grep -q "has 17825792 bytes, more than the 16777216 bytes (16 MiB) a path file may have; nothing was sent" <<<"$msg" \
+  || fail "path import: $msg"
+echo "ok: refused: $msg"
 echo "1 passed, 0 failed"

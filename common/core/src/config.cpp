@@ -219,18 +219,31 @@ nlohmann::json read_json_file(const std::filesystem::path& file) {
   if (!in) throw ConfigError(file.string(), {{"", "cannot open file"}});
   std::stringstream buffer;
   buffer << in.rdbuf();
-  try {
-    return nlohmann::json::parse(buffer.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    // e.what() carries the byte position; turn it into line:column for a person.
-    const std::string text = buffer.str();
-    const std::size_t pos = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
+  const std::string text = buffer.str();
+  // Byte offset -> "line L, column C" for a person.
+  auto where = [&text](std::size_t pos) {
+    pos = std::min(pos, text.size());
     const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(pos), '\n');
     const auto last_nl = text.rfind('\n', pos == 0 ? 0 : pos - 1);
     const auto column = last_nl == std::string::npos ? pos + 1 : pos - last_nl;
-    throw ConfigError(file.string(),
-                      {{"", "malformed JSON at line " + std::to_string(line) + ", column " +
-                                std::to_string(column) + ": " + e.what()}});
+    return "line " + std::to_string(line) + ", column " + std::to_string(column);
+  };
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // e.what() carries the byte position.
+    const std::size_t pos = e.byte == 0 ? 0 : e.byte - 1;
+    throw ConfigError(file.string(), {{"", "malformed JSON at " + where(pos) + ": " + e.what()}});
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond a double (1e400): nlohmann quotes the number but not its place,
+    // so the place is where that text first occurs.
+    const std::string what = e.what();
+    const auto open = what.find('\''), close = what.rfind('\'');
+    const auto at = open != std::string::npos && close > open
+                        ? text.find(what.substr(open + 1, close - open - 1))
+                        : std::string::npos;
+    const std::string place = at == std::string::npos ? std::string() : " at " + where(at);
+    throw ConfigError(file.string(), {{"", "number out of range" + place + ": " + what}});
   }
 }
 

@@ -22,6 +22,8 @@ constexpr Renamed kRenamed[] = {{"k_coupling", "k_t"}, {"d_coupling", "d_t"}, {"
 
 void params_to_msg(const fixture::FixtureParams& p, std::uint32_t revision, msg::FixtureParameters& m) {
   m.revision(revision);
+  m.request_id(0);  // the set in force, not a request
+  m.requester("");
   m.shape(static_cast<msg::CorridorShape>(p.shape));
   m.virtual_mass(p.virtual_mass);
   m.virtual_damping(p.virtual_damping);
@@ -75,21 +77,16 @@ std::string params_refusal(const std::vector<config::Issue>& issues) {
   return why;
 }
 
-LiveParamsDecision decide_live_params(const msg::FixtureParameters& m, std::uint32_t applied_revision,
-                                      const fixture::FixtureParams& in_force) {
-  LiveParamsDecision d;
-  if (m.revision() <= applied_revision) return d;  // our own echo or a set from the past
-  d.params = params_from_msg(m, in_force);
-  const auto issues = d.params.validate();  // the configuration file's bounds, from one table
-  if (issues.empty()) {
-    d.action = LiveParamsDecision::Action::kApply;
-    return d;
-  }
-  d.action = LiveParamsDecision::Action::kRefuse;
-  d.params = in_force;
-  d.reason = "revision " + std::to_string(m.revision()) + " rejected, keeping " +
-             std::to_string(applied_revision) + ": " + params_refusal(issues);
-  return d;
+fixture::ForceBudget budget_from_msg(const msg::ForceBudget& m) {
+  return {.f_ve_limit = m.f_ve_limit(),
+          .f_ve_rate_limit = m.f_ve_rate_limit(),
+          .period_s = m.period_s(),
+          .k_max = m.k_max(),
+          .d_max = m.d_max()};
+}
+
+std::string outcome_text(const std::string& message, const std::vector<config::Issue>& issues) {
+  return issues.empty() ? message : message + ": " + params_refusal(issues);
 }
 
 void from_msg(const msg::RobotState& m, RobotStateSample& out) {

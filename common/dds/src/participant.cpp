@@ -1,45 +1,158 @@
 #include "avf/dds/participant.hpp"
 
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastrtps/attributes/PublisherAttributes.h>
+#include <fastrtps/attributes/SubscriberAttributes.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <tinyxml2.h>
 
+#include <cstdio>
 #include <cstdlib>
+#include <set>
+#include <string_view>
+
+#include "avf/dds/topics.hpp"
 
 namespace avf::dds {
 
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
-void load_profiles(const std::filesystem::path& file) {
-  static std::mutex m;
-  static bool loaded = false;
-  std::lock_guard lock(m);
-  if (loaded) return;
-  auto* factory = fdds::DomainParticipantFactory::get_instance();
-  if (!file.empty()) {
-    if (!std::filesystem::exists(file)) {
-      throw DdsError("QoS profiles file " + file.string() + " does not exist");
-    }
-    if (factory->load_XML_profiles_file(file.string()) != ReturnCode_t::RETCODE_OK) {
-      throw DdsError("QoS profiles file " + file.string() + " could not be parsed");
-    }
-  } else {
-    const char* env = std::getenv("FASTDDS_DEFAULT_PROFILES_FILE");
-    if (env == nullptr) env = std::getenv("FASTRTPS_DEFAULT_PROFILES_FILE");
-    if (env == nullptr || *env == '\0') {
-      throw DdsError(
-          "no QoS profiles: set dds.profiles_file in the configuration or "
-          "FASTDDS_DEFAULT_PROFILES_FILE (configs/qos/avf_qos.xml)");
-    }
-    if (!std::filesystem::exists(env)) {
-      throw DdsError(std::string("FASTDDS_DEFAULT_PROFILES_FILE=") + env + " does not exist");
-    }
-    // Fast DDS 2.9 itself only reads FASTRTPS_DEFAULT_PROFILES_FILE: load the file by name.
-    if (factory->load_XML_profiles_file(env) != ReturnCode_t::RETCODE_OK) {
-      throw DdsError(std::string("QoS profiles file ") + env + " could not be parsed");
+namespace {
+
+// Printable ASCII of `text` (at most `max` characters), other bytes as \xNN: file names
+// and Fast DDS's messages about a file may carry anything.
+std::string printable(std::string_view text, std::size_t max = 240) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size() && i < max; ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
     }
   }
-  loaded = true;
+  if (text.size() > max) out += "...";
+  return out;
+}
+
+// The profiles file the process loads: `file`, else the environment. Sets `path` and
+// `named` (how the file was named, for messages) or returns why there is none.
+std::string resolve_profiles_file(const std::filesystem::path& file, std::string& path, std::string& named) {
+  if (!file.empty()) {
+    path = file.string();
+    named = printable(path, 400);
+    return "";
+  }
+  for (const char* var : {"FASTDDS_DEFAULT_PROFILES_FILE", "FASTRTPS_DEFAULT_PROFILES_FILE"}) {
+    const char* env = std::getenv(var);
+    if (env != nullptr && *env != '\0') {
+      path = env;
+      named = std::string(var) + "=" + printable(path, 400);
+      return "";
+    }
+  }
+  return "no QoS profiles: set dds.profiles_file in the configuration or FASTDDS_DEFAULT_PROFILES_FILE "
+         "(configs/qos/avf_qos.xml)";
+}
+
+// Fast DDS's XML loader says what it refused only in its log: its errors, collected while it
+// loads (the first few; the rest repeat them for every enclosing element).
+class LoaderErrors final : public fdds::LogConsumer {
+ public:
+  explicit LoaderErrors(std::shared_ptr<std::vector<std::string>> into) : into_(std::move(into)) {}
+  void Consume(const fdds::Log::Entry& e) override {
+    if (e.kind != fdds::Log::Kind::Error || into_->size() >= 8) return;
+    // Its summary lines name only the file, which the message names already.
+    if (e.message.rfind("Error parsing '", 0) == 0 || e.message.rfind("Problem loading XML file", 0) == 0) return;
+    into_->push_back(printable(e.message, 160));
+  }
+
+ private:
+  std::shared_ptr<std::vector<std::string>> into_;
+};
+
+std::mutex g_profiles_mutex;
+bool g_profiles_loaded = false;
+
+// Loads `path` into Fast DDS (under g_profiles_mutex). Returns "" or why not, with the line
+// for malformed XML and Fast DDS's own words for what it refuses in well-formed XML.
+std::string load_profiles_locked(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return "the file does not exist";
+  if (std::filesystem::is_directory(path, ec)) return "a directory, not a QoS profiles file";
+  tinyxml2::XMLDocument doc;
+  if (const tinyxml2::XMLError rc = doc.LoadFile(path.c_str()); rc != tinyxml2::XML_SUCCESS) {
+    if (rc == tinyxml2::XML_ERROR_FILE_COULD_NOT_BE_OPENED || rc == tinyxml2::XML_ERROR_FILE_NOT_FOUND ||
+        rc == tinyxml2::XML_ERROR_FILE_READ_ERROR)
+      return "the file cannot be read";
+    return "line " + std::to_string(doc.ErrorLineNum()) + ": not well-formed XML (" +
+           tinyxml2::XMLDocument::ErrorIDToName(rc) + ")";
+  }
+  auto errors = std::make_shared<std::vector<std::string>>();
+  fdds::Log::ClearConsumers();
+  fdds::Log::RegisterConsumer(std::make_unique<LoaderErrors>(errors));
+  const ReturnCode_t rc = fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(path);
+  fdds::Log::Flush();
+  fdds::Log::Reset();  // Fast DDS's default consumer again
+  if (rc == ReturnCode_t::RETCODE_OK) return "";
+  std::string why = "Fast DDS's XML loader refused it";
+  for (std::size_t i = 0; i < errors->size() && i < 3; ++i) why += (i ? "; " : ": ") + (*errors)[i];
+  return why;
+}
+
+}  // namespace
+
+void load_profiles(const std::filesystem::path& file) {
+  std::string path, named;
+  if (std::string why = resolve_profiles_file(file, path, named); !why.empty()) throw DdsError(why);
+  std::lock_guard lock(g_profiles_mutex);
+  if (g_profiles_loaded) return;
+  if (std::string why = load_profiles_locked(path); !why.empty())
+    throw DdsError("QoS profiles file " + named + ": " + why);
+  g_profiles_loaded = true;
+}
+
+std::vector<ProfileProblem> check_profiles(const std::filesystem::path& file, const std::string& participant_profile) {
+  std::string path, named;
+  if (std::string why = resolve_profiles_file(file, path, named); !why.empty()) return {{false, why}};
+  {
+    std::lock_guard lock(g_profiles_mutex);
+    if (!g_profiles_loaded) {
+      if (std::string why = load_profiles_locked(path); !why.empty()) return {{false, named + ": " + why}};
+      g_profiles_loaded = true;
+    }
+  }
+  std::vector<ProfileProblem> problems;
+  // Every QoS class a topic is created with (topics.hpp kQos*), as writer and as reader:
+  // without one, creating that topic's first writer or reader fails mid-start.
+  std::set<std::string_view> classes;
+  for (const topics::TopicInfo& t : topics::kAll) classes.insert(t.qos);
+  namespace xml = eprosima::fastrtps::xmlparser;
+  std::string missing;
+  for (std::string_view c : classes) {
+    eprosima::fastrtps::PublisherAttributes writer;
+    eprosima::fastrtps::SubscriberAttributes reader;
+    const std::string name(c);
+    if (xml::XMLProfileManager::fillPublisherAttributes(name, writer, false) != xml::XMLP_ret::XML_OK)
+      missing += std::string(missing.empty() ? "" : ", ") + "<data_writer profile_name=\"" + name + "\">";
+    if (xml::XMLProfileManager::fillSubscriberAttributes(name, reader, false) != xml::XMLP_ret::XML_OK)
+      missing += std::string(missing.empty() ? "" : ", ") + "<data_reader profile_name=\"" + name + "\">";
+  }
+  if (!missing.empty()) {
+    problems.push_back({false, named + ": no " + missing +
+                                   " (every QoS class the topics use needs a data_writer and a data_reader profile)"});
+  }
+  fdds::DomainParticipantQos qos;
+  if (fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(participant_profile, qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    problems.push_back({true, "no <participant profile_name=\"" + printable(participant_profile, 80) + "\"> in " + named});
+  }
+  return problems;
 }
 
 Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) {

@@ -104,7 +104,7 @@ std::optional<path::LibraryCommand> library_command_from_msg(const msg::SessionC
     case msg::COMMAND_PATH_IMPORT: kind = Kind::kImport; break;
     default: return std::nullopt;  // not path-server's
   }
-  return path::LibraryCommand{kind, c.text().to_string()};
+  return path::LibraryCommand{kind, c.text()};
 }
 
 }  // namespace avf::dds

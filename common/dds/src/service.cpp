@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <iterator>
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 
@@ -30,7 +31,8 @@ void print_usage(const std::string& name) {
             << "       avf-" << name << " --print-config-schema\n\n"
             << "  --config FILE           JSON configuration (docs/configuration.md)\n"
             << "  --domain N              DDS domain, overrides dds.domain_id and AVF_DOMAIN_ID\n"
-            << "  --check-config          validate the configuration and exit\n"
+            << "  --check-config          check the configuration and what it names (QoS profiles,\n"
+            << "                          files, the robot model) as the start does, and exit\n"
             << "  --print-config-schema   print every configuration key as a markdown table\n"
             << "  --help                  this text\n\n"
             << "Environment: AVF_DOMAIN_ID overrides dds.domain_id; FASTDDS_DEFAULT_PROFILES_FILE\n"
@@ -44,6 +46,15 @@ std::optional<std::int64_t> parse_domain(const std::string& text) {
   const long v = std::strtol(text.c_str(), &end, 10);
   if (errno != 0 || end == text.c_str() || *end != '\0' || v < 0 || v > 232) return std::nullopt;
   return v;
+}
+
+// The checks of what the dds.* keys name (the QoS profiles file and its profiles), with
+// the key each problem is about.
+std::vector<config::Issue> check_common_resources(const CommonParams& common) {
+  std::vector<config::Issue> issues;
+  for (dds::ProfileProblem& p : dds::check_profiles(common.profiles_file, common.participant_profile))
+    issues.push_back({p.participant_profile ? "dds.participant_profile" : "dds.profiles_file", std::move(p.text)});
+  return issues;
 }
 
 }  // namespace
@@ -207,7 +218,7 @@ void ServiceContext::heartbeat_loop() {
 namespace detail {
 
 int run_service(const std::string& name, int argc, char** argv,
-                const std::function<void(config::Section&)>& declare,
+                const std::function<void(config::Section&)>& declare, const ResourceCheck& check_resources,
                 const std::function<void(ServiceContext&)>& body) {
   // Block the stop signals in every thread (DDS starts its own); one thread waits for them.
   sigset_t stop_signals;
@@ -268,6 +279,22 @@ int run_service(const std::string& name, int argc, char** argv,
     common.domain_id = *d;
   }
   if (domain_override) common.domain_id = *domain_override;
+  // What the configuration names, for the check and the start alike (one place, so the two
+  // refuse the same files with the same message).
+  try {
+    std::vector<config::Issue> issues = check_common_resources(common);
+    if (check_resources) {
+      std::vector<config::Issue> more = check_resources();
+      issues.insert(issues.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
+    }
+    if (!issues.empty()) throw config::ConfigError(config_file.string(), std::move(issues));
+  } catch (const config::ConfigError& e) {
+    std::cerr << "avf-" << name << ": " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "avf-" << name << ": fatal while checking the configuration: " << e.what() << "\n";
+    return 1;
+  }
   if (check_only) {
     std::cout << config_file.string() << ": configuration is valid\n";
     return 0;

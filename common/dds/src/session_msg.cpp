@@ -50,7 +50,7 @@ std::optional<logger::LoggerCommand> logger_command_from_msg(const msg::SessionC
     default: return std::nullopt;
   }
   if (c.target().size() != 0 && c.target() != "experiment-logger") return std::nullopt;
-  out.text = c.text().to_string();
+  out.text = c.text();
   out.trial = {c.subject().to_string(), static_cast<int>(c.task()), condition_name(c.condition())};
   return out;
 }

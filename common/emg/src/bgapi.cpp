@@ -50,6 +50,7 @@ Bytes encode(const Packet& p) {
 bool Decoder::push(std::uint8_t byte, Packet& out) noexcept {
   if (skip_ > 0) {
     --skip_;
+    ++skipped_;
     return false;
   }
   if (have_ < kHeaderSize) {
@@ -86,6 +87,11 @@ bool Decoder::push(std::uint8_t byte, Packet& out) noexcept {
   out = building_;
   have_ = 0;
   return true;
+}
+
+bool used_event(const Packet& p) noexcept {
+  return p.is(true, cls::kGap, 0) || p.is(true, cls::kConnection, 0) || p.is(true, cls::kConnection, 4) ||
+         p.is(true, cls::kAttClient, 1) || p.is(true, cls::kAttClient, 5);
 }
 
 Packet gap_discover(std::uint8_t mode) { return Writer(false, cls::kGap, 2).u8(mode).p; }

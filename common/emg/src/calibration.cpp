@@ -122,7 +122,7 @@ Calibration load_calibration(const std::filesystem::path& file, const Calibratio
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error; out_of_range for 1e400
     throw CalibrationError(file.string() + ": malformed JSON", {e.what()});
   }
   std::vector<std::string> reasons;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "avf/core/csv.hpp"
+#include "avf/core/escape.hpp"
 
 namespace avf::emg {
 
@@ -22,20 +23,18 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
-bool parse_number(const std::string& cell, double& v) {
-  const auto b = cell.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return false;
-  char* end = nullptr;
-  v = std::strtod(cell.c_str() + b, &end);
-  while (end && (*end == ' ' || *end == '\t' || *end == '\r')) ++end;
-  return end != cell.c_str() + b && *end == '\0' && std::isfinite(v);
-}
+// A decimal number (csv::parse_decimal: no hex, inf or nan), as in every CSV we read.
+bool parse_number(const std::string& cell, double& v) { return csv::parse_decimal(cell, v); }
+
+std::string quoted_file(const std::filesystem::path& file) { return escaped(file.string(), 240); }
 
 std::int8_t channel_value(double v, const std::filesystem::path& file, std::size_t line,
                           const std::string& column) {
   if (v != std::round(v) || v < -128 || v > 127) {
-    throw CsvError(file.string() + ": line " + std::to_string(line) + ", column '" + column +
-                   "': " + std::to_string(v) + " is not an integer in [-128, 127]");
+    char value[32];
+    std::snprintf(value, sizeof value, "%.17g", v);
+    throw CsvError(quoted_file(file) + ": line " + std::to_string(line) + ", column '" + column +
+                   "': " + value + " is not an integer in [-128, 127]");
   }
   return static_cast<std::int8_t>(v);
 }
@@ -48,13 +47,18 @@ EmgRecording read_libemg(const std::filesystem::path& file, double rate_hz) {
   std::string line;
   std::size_t line_no = 0;
   const double period_ns = 1e9 / rate_hz;
+  const csv::ReadLimits limits;
   while (std::getline(in, line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
+    if (r.samples.size() == limits.max_rows) {
+      throw CsvError(quoted_file(file) + ": line " + std::to_string(line_no) + ": more than " +
+                     std::to_string(limits.max_rows) + " data rows, the most this reader accepts");
+    }
     const auto cells = split(line);
     if (cells.size() != kChannels) {
-      throw CsvError(file.string() + ": line " + std::to_string(line_no) + ": " +
+      throw CsvError(quoted_file(file) + ": line " + std::to_string(line_no) + ": " +
                      std::to_string(cells.size()) + " values, a LibEMG Myo file has 8");
     }
     EmgSample s;
@@ -64,8 +68,8 @@ EmgRecording read_libemg(const std::filesystem::path& file, double rate_hz) {
       double v = 0;
       const std::string col = "ch" + std::to_string(c);
       if (!parse_number(cells[c], v)) {
-        throw CsvError(file.string() + ": line " + std::to_string(line_no) + ", column '" + col +
-                       "': '" + cells[c] + "' is not a number");
+        throw CsvError(quoted_file(file) + ": line " + std::to_string(line_no) + ", column '" + col +
+                       "': '" + escaped(cells[c]) + "' is not a decimal number");
       }
       s.channel[c] = channel_value(v, file, line_no, col);
     }
@@ -77,18 +81,35 @@ EmgRecording read_libemg(const std::filesystem::path& file, double rate_hz) {
 }  // namespace
 
 EmgRecording read_emg_csv(const std::filesystem::path& file, double libemg_rate_hz) {
+  // The bound of every CSV reader, before the first byte is read.
+  const csv::ReadLimits limits;
+  std::error_code size_error;
+  const auto size = std::filesystem::file_size(file, size_error);
+  if (!size_error && size > limits.max_bytes) {
+    throw CsvError(quoted_file(file) + ": the file has " + std::to_string(size) + " bytes, more than the " +
+                   std::to_string(limits.max_bytes) + " bytes this reader accepts");
+  }
   std::ifstream in(file);
-  if (!in) throw CsvError(file.string() + ": cannot open file");
+  if (!in) throw CsvError(quoted_file(file) + ": cannot open file");
   // Peek: the first data line decides the format; comments may carry the rate.
   std::string line;
   double comment_rate = 0;
   bool numeric_first = false;
+  std::size_t line_no = 0;
   while (std::getline(in, line)) {
+    ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
     if (line[0] == '#') {
       const auto k = line.find("sample_rate_hz=");
-      if (k != std::string::npos) comment_rate = std::atof(line.c_str() + k + 15);
+      if (k != std::string::npos) {
+        // The value runs to the next separator of the comment ("; " or the end).
+        const std::string value = line.substr(k + 15, line.find_first_of("; \t", k + 15) - (k + 15));
+        if (!parse_number(value, comment_rate) || !(comment_rate > 0)) {
+          throw CsvError(quoted_file(file) + ": line " + std::to_string(line_no) + ": sample_rate_hz '" +
+                         escaped(value) + "' is not a positive decimal number");
+        }
+      }
       continue;
     }
     numeric_first = true;
@@ -117,11 +138,15 @@ EmgRecording read_emg_csv(const std::filesystem::path& file, double libemg_rate_
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     const auto& row = t.rows[i];
     EmgSample s;
+    if (!(std::abs(row[t_col]) <= 1e9)) {  // nanoseconds must fit 64 bits (llround)
+      throw CsvError(quoted_file(file) + ": line " + std::to_string(t.lines[i]) + ", column 't': " +
+                     std::to_string(row[t_col]) + " s is beyond +-1e9 s");
+    }
     s.device_time_ns = static_cast<std::int64_t>(std::llround(row[t_col] * 1e9));
     if (seq_col >= 0) {
       const double q = row[static_cast<std::size_t>(seq_col)];
       if (q < 0 || q != std::round(q)) {
-        throw CsvError(file.string() + ": data row " + std::to_string(i + 1) +
+        throw CsvError(quoted_file(file) + ": line " + std::to_string(t.lines[i]) +
                        ", column 'seq': not a non-negative integer");
       }
       s.sample_index = static_cast<std::uint64_t>(q);
@@ -129,11 +154,11 @@ EmgRecording read_emg_csv(const std::filesystem::path& file, double libemg_rate_
       s.sample_index = i;
     }
     for (std::size_t c = 0; c < kChannels; ++c) {
-      s.channel[c] = channel_value(row[col[c]], file, i + 1, required[c + 1]);
+      s.channel[c] = channel_value(row[col[c]], file, t.lines[i], required[c + 1]);
     }
     if (!r.samples.empty() && (s.device_time_ns <= r.samples.back().device_time_ns ||
                                (seq_col >= 0 && s.sample_index <= r.samples.back().sample_index))) {
-      throw CsvError(file.string() + ": data row " + std::to_string(i + 1) +
+      throw CsvError(quoted_file(file) + ": line " + std::to_string(t.lines[i]) +
                      ": t and seq must increase");
     }
     r.samples.push_back(s);
@@ -154,7 +179,7 @@ void write_emg_csv(const std::filesystem::path& file, const EmgRecording& r) {
   const std::string tmp = file.string() + ".tmp";
   {
     std::ofstream out(tmp);
-    if (!out) throw CsvError(file.string() + ": cannot write");
+    if (!out) throw CsvError(quoted_file(file) + ": cannot write");
     out << "# avf-emg-recording v1; sample_rate_hz=" << r.sample_rate_hz << "\n";
     out << "t,seq";
     for (std::size_t c = 0; c < kChannels; ++c) out << ",ch" << c;
@@ -171,11 +196,11 @@ void write_emg_csv(const std::filesystem::path& file, const EmgRecording& r) {
       for (std::size_t c = 0; c < kChannels; ++c) out << ',' << static_cast<int>(s.channel[c]);
       out << '\n';
     }
-    if (!out) throw CsvError(file.string() + ": write failed");
+    if (!out) throw CsvError(quoted_file(file) + ": write failed");
   }
   std::error_code ec;
   std::filesystem::rename(tmp, file, ec);
-  if (ec) throw CsvError(file.string() + ": cannot replace: " + ec.message());
+  if (ec) throw CsvError(quoted_file(file) + ": cannot replace: " + ec.message());
 }
 
 }  // namespace avf::emg

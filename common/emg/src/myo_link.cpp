@@ -325,7 +325,11 @@ void MyoLink::handle(const bgapi::Packet& p, std::int64_t now_ns) noexcept {
   if (!p.event) {
     if (awaiting_ && p.cls == await_cls_ && p.id == await_id_) {
       awaiting_ = false;
-      on_response(bgapi::parse_response(p, p.cls, p.id), now_ns);
+      const auto r = bgapi::parse_response(p, p.cls, p.id);
+      if (!r) ++malformed_packets_;  // handled as no answer, as before
+      on_response(r, now_ns);
+    } else {
+      ++ignored_packets_;
     }
     return;
   }
@@ -387,7 +391,10 @@ void MyoLink::handle(const bgapi::Packet& p, std::int64_t now_ns) noexcept {
       ever_streamed_ = true;
       push_frame(f);
     }
+    return;
   }
+  // None of the events we use parsed: one of them too short, or another event.
+  ++(bgapi::used_event(p) ? malformed_packets_ : ignored_packets_);
 }
 
 void MyoLink::push_frame(const EmgFrame& f) {
@@ -462,6 +469,8 @@ EmgSourceStatus MyoLink::status() const {
   s.samples_lost = decoder_.lost_samples();
   s.reconnects = reconnects_;
   s.detail = to_string(state_);
+  s.rx_bytes_discarded = rx_.discarded_bytes();
+  s.rx_packets_malformed = malformed_packets_;
   return s;
 }
 

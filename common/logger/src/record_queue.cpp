@@ -13,7 +13,9 @@ bool RecordQueue::push(Row&& row) {
   std::size_t size;
   {
     std::lock_guard lock(mutex_);
-    if (rows_.size() >= capacity_) {
+    // A writer event is never dropped (a few per publisher and run): the outage it
+    // announces must be recorded even when the samples overflow.
+    if (row.kind == RowKind::kSample && rows_.size() >= capacity_) {
       overflow_[row.table].fetch_add(1, std::memory_order_relaxed);
       overflow_total_.fetch_add(1, std::memory_order_relaxed);
       return false;

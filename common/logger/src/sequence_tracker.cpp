@@ -1,10 +1,33 @@
 #include "avf/logger/sequence_tracker.hpp"
 
+#include <cmath>
+#include <cstdio>
+
 namespace avf::logger {
 
-const char* to_string(GapReason r) { return r == GapReason::kRestart ? "restart" : "sequence"; }
+namespace {
 
-SequenceTracker::Observation SequenceTracker::observe(std::uint32_t table, std::uint64_t writer, std::uint64_t seq) {
+std::string seconds(std::int64_t ns) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3f s", static_cast<double>(ns) * 1e-9);
+  return buf;
+}
+std::string num(std::uint64_t v) { return std::to_string(v); }
+
+}  // namespace
+
+const char* to_string(GapReason r) {
+  switch (r) {
+    case GapReason::kRestart: return "restart";
+    case GapReason::kWriterLost: return "writer_lost";
+    case GapReason::kSequence: break;
+  }
+  return "sequence";
+}
+
+SequenceTracker::Observation SequenceTracker::observe(std::uint32_t table, std::uint64_t writer, std::uint64_t seq,
+                                                      std::int64_t recv_ns, std::int64_t stamp_ns,
+                                                      std::uint32_t trial) {
   auto& c = per_table_[table];
   auto [it, inserted] = streams_.try_emplace({table, writer});
   auto& s = it->second;
@@ -13,10 +36,38 @@ SequenceTracker::Observation SequenceTracker::observe(std::uint32_t table, std::
     return {std::nullopt, true};
   }
   ++c.received;
+  if (!s.seen) {
+    s.seen = true;
+    s.first_seq = seq;
+    s.first_recv_ns = recv_ns;
+    s.first_stamp_ns = stamp_ns;
+    s.first_trial = trial;
+  }
+  s.last_recv_ns = recv_ns;
+  s.last_trial = trial;
+  if (seq >= s.last || inserted) s.last_stamp_ns = stamp_ns;  // the stamp of the newest seq
+  if (s.lost && !s.outage_recorded) s.lost = false;  // the same writer back before anyone took over
   if (inserted) {
     s.last = seq;
     s.dirty = true;
-    return {};
+    // A new writer: does it take over from a lost one of this table? The most recent
+    // outage that ended before this sample.
+    Stream* from = nullptr;
+    const Key* from_key = nullptr;
+    for (auto jt = streams_.lower_bound({table, 0}); jt != streams_.end() && jt->first.first == table; ++jt) {
+      Stream& o = jt->second;
+      if (&o == &s || !o.lost || o.outage_recorded || o.last_recv_ns > recv_ns) continue;
+      if (from == nullptr || o.last_recv_ns > from->last_recv_ns) {
+        from = &o;
+        from_key = &jt->first;
+      }
+    }
+    Observation obs;
+    if (from != nullptr) {
+      s.took_over = true;
+      obs.gap = outage(*from_key, *from, &s, recv_ns, "");
+    }
+    return obs;
   }
   const bool was_restored = s.restored;
   s.restored = false;
@@ -26,23 +77,131 @@ SequenceTracker::Observation SequenceTracker::observe(std::uint32_t table, std::
   }
   Observation o;
   if (seq > s.last + 1) {
-    o.gap = Gap{table, writer, s.last + 1, seq - 1, seq - s.last - 1,
-                was_restored ? GapReason::kRestart : GapReason::kSequence};
-    c.missing += o.gap->count;
+    Gap g{table, writer, s.last + 1, seq - 1, seq - s.last - 1,
+          was_restored ? GapReason::kRestart : GapReason::kSequence, false, ""};
+    if (was_restored) {
+      g.detail = "logger restart: after seq " + num(s.last) + ", the last one committed before it, the next was " +
+                 num(seq);
+      if (s.resumed_ns != 0 && recv_ns != 0) {
+        g.detail += ", received " + seconds(recv_ns - s.resumed_ns) + " after the logger resumed";
+        if (s.matched_ns != 0) g.detail += " (its writer matched after " + seconds(s.matched_ns - s.resumed_ns) + ")";
+      }
+    } else {
+      g.detail = "sequence jump: seq " + num(s.last) + " then " + num(seq) +
+                 " from the same writer (lost in transit or to a full queue)";
+    }
+    c.missing += g.count;
     ++c.gaps;
+    o.gap = std::move(g);
   }
   s.last = seq;
   s.dirty = true;
   return o;
 }
 
-void SequenceTracker::restore(std::uint32_t table, std::uint64_t writer, std::uint64_t last_seq) {
+std::optional<Gap> SequenceTracker::outage(const Key& from_key, Stream& from, Stream* to, std::int64_t end_ns,
+                                           const std::string& why) {
+  from.outage_recorded = true;
+  // Gone between trials: nothing the study records was missed (the events remain); a
+  // writer heard first in the next trial joined it late, as any stream may.
+  const std::uint32_t trial = from.last_trial != 0 ? from.last_trial : from.lost_trial;
+  if (trial == 0) return std::nullopt;
+  Gap g;
+  g.trial = trial;
+  g.table = from_key.first;
+  g.writer = from_key.second;
+  g.reason = GapReason::kWriterLost;
+  g.from_seq = from.last + 1;
+  const std::int64_t silent_ns = end_ns - from.last_recv_ns;
+  const std::string head = "writer lost after seq " + num(from.last);
+  if (to != nullptr && to->first_seq > from.last) {
+    // The new writer continues the numbering (a tick): the seqs in between are missing.
+    g.count = to->first_seq - from.last - 1;
+    g.detail = head + "; the next writer's first seq " + num(to->first_seq) + " came " + seconds(silent_ns) +
+               " later: " + num(g.count) + " missing by seq";
+  } else {
+    // A per-publisher counter started again (or nobody took over): the lost writer's own
+    // rate over its seq span says how many it would have sent in the silence.
+    g.estimated = true;
+    const std::uint64_t span = from.last - from.first_seq;
+    // The publisher's clock where it can be used: both writers stamped, running forward.
+    const bool stamps = to != nullptr && from.first_stamp_ns > 0 && to->first_stamp_ns > from.last_stamp_ns &&
+                        from.last_stamp_ns > from.first_stamp_ns;
+    const std::int64_t span_ns =
+        stamps ? from.last_stamp_ns - from.first_stamp_ns : from.last_recv_ns - from.first_recv_ns;
+    const std::int64_t gap_ns = stamps ? to->first_stamp_ns - from.last_stamp_ns : silent_ns;
+    double rate_hz = 0.0;
+    if (span >= 1 && span_ns > 0 && gap_ns > 0) {
+      rate_hz = static_cast<double>(span) * 1e9 / static_cast<double>(span_ns);
+      const double slots = static_cast<double>(gap_ns) * 1e-9 * rate_hz;
+      // Between two samples the slots strictly inside; up to a moment, those before it.
+      const double n = to != nullptr ? static_cast<double>(std::llround(slots)) - 1.0 : std::floor(slots);
+      g.count = n > 0 ? static_cast<std::uint64_t>(n) : 0;
+    }
+    char rate[48];
+    std::snprintf(rate, sizeof(rate), "%.1f Hz (%s)", rate_hz, stamps ? "by its stamps" : "by reception times");
+    g.detail = head +
+               (to != nullptr ? "; the next writer started its seq again at " + num(to->first_seq) + ", received " +
+                                    seconds(silent_ns) + " later" +
+                                    (stamps ? " (stamped " + seconds(gap_ns) + " later)" : std::string())
+                              : "; no writer took over within " + seconds(silent_ns) + " (" + why + ")") +
+               ": " + num(g.count) + " missing, estimated from the lost writer's " + rate;
+  }
+  if (g.count == 0) return std::nullopt;
+  g.to_seq = g.from_seq + g.count - 1;
+  auto& c = per_table_[g.table];
+  c.missing += g.count;
+  c.writer_lost_missing += g.count;
+  ++c.gaps;
+  return g;
+}
+
+std::optional<Gap> SequenceTracker::writer_lost(std::uint32_t table, std::uint64_t writer, std::int64_t now_ns,
+                                                std::uint32_t trial) {
+  const auto it = streams_.find({table, writer});
+  if (it == streams_.end() || !it->second.seen || it->second.lost) return std::nullopt;
+  Stream& s = it->second;
+  s.lost = true;
+  s.lost_ns = now_ns;
+  s.lost_trial = trial;
+  ++per_table_[table].writers_lost;
+  // A writer that took over already (a crashed publisher restarted before its lease
+  // ran out): the earliest stream that began after this one's last sample.
+  Stream* to = nullptr;
+  for (auto jt = streams_.lower_bound({table, 0}); jt != streams_.end() && jt->first.first == table; ++jt) {
+    Stream& o = jt->second;
+    if (&o == &s || !o.seen || o.took_over || o.has_floor || o.first_recv_ns <= s.last_recv_ns) continue;
+    if (to == nullptr || o.first_recv_ns < to->first_recv_ns) to = &o;
+  }
+  if (to == nullptr) return std::nullopt;
+  to->took_over = true;
+  return outage(it->first, s, to, to->first_recv_ns, "");
+}
+
+void SequenceTracker::writer_matched(std::uint32_t table, std::uint64_t writer, std::int64_t now_ns) {
+  const auto it = streams_.find({table, writer});
+  if (it != streams_.end()) it->second.matched_ns = now_ns;
+}
+
+std::vector<Gap> SequenceTracker::close_outages(std::int64_t now_ns, const std::string& why,
+                                                std::int64_t lost_since_ns) {
+  std::vector<Gap> out;
+  for (auto& [key, s] : streams_) {
+    if (!s.lost || s.outage_recorded || s.lost_ns < lost_since_ns) continue;
+    if (auto g = outage(key, s, nullptr, now_ns, why)) out.push_back(std::move(*g));
+  }
+  return out;
+}
+
+void SequenceTracker::restore(std::uint32_t table, std::uint64_t writer, std::uint64_t last_seq,
+                              std::int64_t resumed_ns) {
   auto& s = streams_[{table, writer}];
   s.last = last_seq;
   s.restored = true;
   s.has_floor = true;
   s.floor = last_seq;
   s.dirty = false;
+  s.resumed_ns = resumed_ns;
 }
 
 std::vector<SequenceTracker::StreamState> SequenceTracker::take_dirty() {
@@ -63,6 +222,8 @@ StreamCounts SequenceTracker::total() const {
     t.gaps += c.gaps;
     t.out_of_order += c.out_of_order;
     t.duplicates += c.duplicates;
+    t.writers_lost += c.writers_lost;
+    t.writer_lost_missing += c.writer_lost_missing;
   }
   return t;
 }

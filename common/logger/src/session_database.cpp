@@ -22,7 +22,8 @@ CREATE TABLE IF NOT EXISTS metrics (
 CREATE TABLE IF NOT EXISTS gaps (
   id INTEGER PRIMARY KEY, topic TEXT NOT NULL, table_name TEXT NOT NULL, writer INTEGER NOT NULL,
   from_seq INTEGER NOT NULL, to_seq INTEGER NOT NULL, count INTEGER NOT NULL,
-  detected_ns INTEGER NOT NULL, trial INTEGER, reason TEXT NOT NULL);
+  detected_ns INTEGER NOT NULL, trial INTEGER, reason TEXT NOT NULL, estimated INTEGER NOT NULL DEFAULT 0,
+  detail TEXT);
 CREATE TABLE IF NOT EXISTS seq_state (
   table_name TEXT NOT NULL, writer INTEGER NOT NULL, last_seq INTEGER NOT NULL,
   PRIMARY KEY (table_name, writer));
@@ -55,6 +56,11 @@ SessionDatabase::SessionDatabase(const std::filesystem::path& file, const std::s
   db_.exec("PRAGMA foreign_keys=ON");
   db_.exec("BEGIN");
   db_.exec(kFixedSchema);
+  // A database of an older logger (schema 1) lacks the gaps' estimated and detail columns.
+  if (db_.scalar_int("SELECT COUNT(*) FROM pragma_table_info('gaps') WHERE name = 'detail'") == 0) {
+    db_.exec("ALTER TABLE gaps ADD COLUMN estimated INTEGER NOT NULL DEFAULT 0");
+    db_.exec("ALTER TABLE gaps ADD COLUMN detail TEXT");
+  }
   for (const auto& t : tables_) {
     validate(t);
     std::string sql = "CREATE TABLE IF NOT EXISTS " + quote_identifier(t.name) +
@@ -90,7 +96,7 @@ SessionDatabase::SessionDatabase(const std::filesystem::path& file, const std::s
     }
     insert_.emplace_back(db_, sql + ") VALUES (" + params + ")");
   }
-  gap_stmt_.emplace(db_, "INSERT INTO gaps (topic, table_name, writer, from_seq, to_seq, count, detected_ns, trial, reason) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  gap_stmt_.emplace(db_, "INSERT INTO gaps (topic, table_name, writer, from_seq, to_seq, count, detected_ns, trial, reason, estimated, detail) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   seq_stmt_.emplace(db_, "INSERT INTO seq_state (table_name, writer, last_seq) VALUES (?, ?, ?) ON CONFLICT (table_name, writer) DO UPDATE SET last_seq = excluded.last_seq");
   event_stmt_.emplace(db_, "INSERT INTO events (stamp_ns, kind, table_name, value, detail) VALUES (?, ?, ?, ?, ?)");
   metric_stmt_.emplace(db_, "INSERT INTO metrics (trial, name, value, unit) VALUES (?, ?, ?, ?) ON CONFLICT (trial, name) DO UPDATE SET value = excluded.value, unit = excluded.unit");
@@ -128,6 +134,9 @@ void SessionDatabase::insert_gap(const Gap& g, std::int64_t detected_ns, std::ui
   if (trial != 0) st.bind(8, static_cast<std::int64_t>(trial));
   else st.bind_null(8);
   st.bind(9, std::string_view(to_string(g.reason)));
+  st.bind(10, std::int64_t{g.estimated ? 1 : 0});
+  if (g.detail.empty()) st.bind_null(11);
+  else st.bind(11, std::string_view(g.detail));
   st.step();
   st.reset();
 }
@@ -283,9 +292,35 @@ std::string SessionDatabase::trial_summary(std::int64_t trial) {
     nlohmann::json e{{"rows", rows.integer(0)}, {"missing", gaps.integer(0)}, {"gaps", gaps.integer(1)},
                      {"overflow", static_cast<std::int64_t>(over.real(0))}};
     if (t.seq_column >= 0) e["expected"] = rows.integer(0) + gaps.integer(0);
+    if (gaps.integer(1) > 0) {
+      // What the missing samples are: lost in transit, the logger's own restart, or the
+      // outage of a publisher (docs/logger.md).
+      Statement why(db_, "SELECT reason, SUM(count), COUNT(*), MAX(estimated) FROM gaps WHERE table_name = ? AND trial = ? GROUP BY reason ORDER BY reason");
+      why.bind(1, std::string_view(t.name));
+      why.bind(2, trial);
+      nlohmann::json by = nlohmann::json::object();
+      while (why.step()) {
+        by[why.text(0)] = {{"missing", why.integer(1)}, {"gaps", why.integer(2)}, {"estimated", why.integer(3) != 0}};
+      }
+      e["by_reason"] = by;
+    }
     j[t.name] = e;
   }
   return j.dump();
+}
+
+std::string SessionDatabase::gap_totals() {
+  Statement st(db_, "SELECT reason, COUNT(*), SUM(count) FROM gaps GROUP BY reason ORDER BY reason");
+  std::int64_t gaps = 0, missing = 0;
+  std::string parts;
+  while (st.step()) {
+    gaps += st.integer(1);
+    missing += st.integer(2);
+    parts += (parts.empty() ? "" : ", ") + st.text(0) + ": " + std::to_string(st.integer(1)) + " gaps, " +
+             std::to_string(st.integer(2)) + " samples";
+  }
+  if (gaps == 0) return "no gaps";
+  return std::to_string(gaps) + " gaps, " + std::to_string(missing) + " samples missing (" + parts + ")";
 }
 
 }  // namespace avf::logger

@@ -85,7 +85,15 @@ SessionLogger::SessionLogger(LoggerOptions options, std::vector<TableSchema> tab
       overflow_seen_(tables_.size(), 0),
       last_warn_ns_(8, 0) {
   options_.validate();
-  for (const auto& t : tables_) validate(t);
+  for (const auto& t : tables_) {
+    validate(t);
+    // The publisher's stamp (idl/Common.idl), for the rate of a lost writer's outage.
+    int stamp = -1;
+    for (std::size_t c = 0; c < t.columns.size(); ++c) {
+      if (t.columns[c].name == "stamp_ns" && t.columns[c].type == ColumnType::kInteger) stamp = static_cast<int>(c);
+    }
+    stamp_column_.push_back(stamp);
+  }
   std::error_code ec;
   fs::create_directories(options_.database_dir, ec);
   if (!fs::is_directory(options_.database_dir)) {
@@ -123,6 +131,15 @@ SessionLogger::~SessionLogger() {
 bool SessionLogger::push(Row&& row) {
   row.trial = current_trial_.load(std::memory_order_relaxed);
   return queue_.push(std::move(row));
+}
+
+void SessionLogger::writer_event(std::uint32_t table, std::uint64_t writer, bool matched) {
+  Row r;
+  r.kind = matched ? RowKind::kWriterMatched : RowKind::kWriterLost;
+  r.table = table;
+  r.writer = writer;
+  r.recv_ns = now_ns();
+  push(std::move(r));
 }
 
 void SessionLogger::warn(const std::string& code, const std::string& message) {
@@ -176,16 +193,47 @@ void SessionLogger::write_batch(std::vector<Row>& rows) {
   if (rows.empty() && overflow.empty()) return;
   const std::int64_t t0 = steady_ns();
   // Sequence bookkeeping runs with or without a session: the counters stay meaningful.
-  std::vector<std::pair<Gap, std::size_t>> gaps;
+  struct Found {
+    Gap gap;
+    std::int64_t detected_ns;
+    std::uint32_t trial;
+  };
+  std::vector<Found> gaps;
+  struct WriterChange {
+    std::int64_t stamp_ns;
+    bool lost;
+    std::uint32_t table;
+    std::uint64_t writer;
+  };
+  std::vector<WriterChange> changes;
   std::size_t kept = 0;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     auto& r = rows[k];
+    if (r.kind != RowKind::kSample) {  // a writer matched or lost: an event, not a row
+      const bool lost = r.kind == RowKind::kWriterLost;
+      if (!lost) {
+        tracker_.writer_matched(r.table, r.writer, r.recv_ns);
+      } else if (auto g = tracker_.writer_lost(r.table, r.writer, r.recv_ns, r.trial)) {
+        const std::uint32_t trial = g->trial != 0 ? g->trial : r.trial;
+        gaps.push_back({std::move(*g), r.recv_ns, trial});
+      }
+      changes.push_back({r.recv_ns, lost, r.table, r.writer});
+      continue;
+    }
     const auto& schema = tables_[r.table];
     if (schema.seq_column >= 0) {
       if (const auto* seq = std::get_if<std::int64_t>(&r.values[static_cast<std::size_t>(schema.seq_column)])) {
-        auto o = tracker_.observe(r.table, r.writer, static_cast<std::uint64_t>(*seq));
+        std::int64_t stamp = 0;
+        if (const int sc = stamp_column_[r.table]; sc >= 0) {
+          if (const auto* v = std::get_if<std::int64_t>(&r.values[static_cast<std::size_t>(sc)])) stamp = *v;
+        }
+        auto o = tracker_.observe(r.table, r.writer, static_cast<std::uint64_t>(*seq), r.recv_ns, stamp, r.trial);
         if (o.duplicate) continue;  // already stored before a restart
-        if (o.gap) gaps.emplace_back(*o.gap, kept);
+        if (o.gap) {
+          // A publisher's outage belongs to the trial it began in.
+          const std::uint32_t trial = o.gap->reason == GapReason::kWriterLost && o.gap->trial != 0 ? o.gap->trial : r.trial;
+          gaps.push_back({std::move(*o.gap), r.recv_ns, trial});
+        }
         if (kept != k) rows[kept] = std::move(r);
         ++kept;
         continue;
@@ -211,7 +259,11 @@ void SessionLogger::write_batch(std::vector<Row>& rows) {
   try {
     db_->begin();
     for (const auto& r : rows) db_->insert_row(r);
-    for (const auto& [g, k] : gaps) db_->insert_gap(g, rows[k].recv_ns, rows[k].trial);
+    for (const auto& f : gaps) db_->insert_gap(f.gap, f.detected_ns, f.trial);
+    for (const auto& c : changes) {
+      db_->event(c.stamp_ns, c.lost ? "writer_lost" : "writer_matched", tables_[c.table].name, 0.0,
+                 "writer " + std::to_string(c.writer));
+    }
     for (const auto& [t, c] : overflow) {
       db_->event(now_ns(), "overflow", tables_[t].name, static_cast<double>(c), "rows dropped: queue full");
     }
@@ -278,7 +330,8 @@ CommandResult SessionLogger::open_session_locked(const std::string& id, bool res
     db->begin();
     db->note_restart(now_ns());
     db->commit();
-    for (const auto& s : db->load_seq_state()) tracker_.restore(s.table, s.writer, s.last_seq);
+    const std::int64_t resumed = now_ns();
+    for (const auto& s : db->load_seq_state()) tracker_.restore(s.table, s.writer, s.last_seq, resumed);
     message = "resumed session " + id + " (" + file.string() + ")";
   } else {
     message = (existed ? "reopened session " : "opened session ") + id + " (" + file.string() + ")";
@@ -343,8 +396,9 @@ CommandResult SessionLogger::stop_session() {
     drain();
     const auto id = db_->session_id();
     const auto file = db_->file();
+    const auto gaps = db_->gap_totals();
     close_session_locked();
-    return CommandResult{true, "closed session " + id + " (" + file.string() + ")"};
+    return CommandResult{true, "closed session " + id + " (" + file.string() + "); " + gaps};
   });
 }
 
@@ -424,6 +478,8 @@ CommandResult SessionLogger::stop_trial(const std::string& outcome_in, const Ref
       metrics_error = "no reference path: " + why;
     }
     db_->begin();
+    // Publishers lost during the trial that nobody replaced: their outage up to the stop.
+    for (const auto& g : tracker_.close_outages(end, "the trial stop", st.trial_started_ns)) db_->insert_gap(g, end, st.trial_id);
     auto summary = nlohmann::json::parse(db_->trial_summary(id));
     nlohmann::json s{{"topics", summary}};
     if (ref) s["reference"] = ref->source;
@@ -462,6 +518,18 @@ CommandResult SessionLogger::stop_trial(const std::string& outcome_in, const Ref
       message += "; robot_state " + std::to_string(rs["rows"].get<std::int64_t>()) + " rows, " +
                  std::to_string(rs["missing"].get<std::int64_t>()) + " missing";
     }
+    // Every topic that missed samples, and why (the outages of publishers included).
+    std::string gaps;
+    for (const auto& [table, e] : summary.items()) {
+      if (!e.contains("by_reason")) continue;
+      std::string reasons;
+      for (const auto& [reason, r] : e["by_reason"].items()) {
+        reasons += (reasons.empty() ? "" : ", ") + reason + (r["estimated"].get<bool>() ? " (estimated)" : "");
+      }
+      gaps += (gaps.empty() ? "" : ", ") + table + " " + std::to_string(e["missing"].get<std::int64_t>()) + " in " +
+              std::to_string(e["gaps"].get<std::int64_t>()) + " (" + reasons + ")";
+    }
+    if (!gaps.empty()) message += "; gaps: " + gaps;
     return CommandResult{true, message};
   });
 }

@@ -13,6 +13,7 @@
 
 #include "avf/core/csv.hpp"
 #include "avf/core/config.hpp"
+#include "avf/core/escape.hpp"
 
 namespace avf::path {
 
@@ -59,6 +60,38 @@ void fsync_dir(const fs::path& dir) {
 }
 
 }  // namespace
+
+nlohmann::json parse_path_json(std::string_view text, const std::string& source) {
+  if (text.size() > kMaxPathFileBytes) {
+    throw PathError(escaped(source, 240) + ": " + std::to_string(text.size()) + " bytes, more than the " +
+                    std::to_string(kMaxPathFileBytes) + " bytes (16 MiB) a path file may have");
+  }
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // nlohmann quotes the last token it read, which may be binary: escaped.
+    throw PathError(escaped(source, 240) + ": not a JSON path file: " + escaped(e.what(), 200));
+  }
+}
+
+nlohmann::json read_path_json(const fs::path& file) {
+  const std::string name = escaped(file.string(), 240);
+  std::error_code ec;
+  const auto size = fs::file_size(file, ec);
+  if (!ec && size > kMaxPathFileBytes) {
+    throw PathError(name + ": the file has " + std::to_string(size) + " bytes, more than the " +
+                    std::to_string(kMaxPathFileBytes) + " bytes (16 MiB) a path file may have");
+  }
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw PathError(name + ": cannot open file");
+  // Read at most one byte past the bound: a file that grows (or is not a regular file)
+  // is refused by parse_path_json without being held whole.
+  std::string text(std::min<std::size_t>(ec ? kMaxPathFileBytes + 1 : size, kMaxPathFileBytes + 1), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (!ec && text.size() < size) throw PathError(name + ": read failed");
+  return parse_path_json(text, file.string());
+}
 
 void Library::set_write_hook(std::function<void(const fs::path&, std::size_t)> hook) {
   g_write_hook = std::move(hook);
@@ -121,7 +154,7 @@ Library::Library(fs::path dir) : dir_(std::move(dir)) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec || !fs::is_directory(dir_)) {
-    throw PathError("path library " + dir_.string() + " is not a usable directory: " + ec.message());
+    throw PathError("path library " + escaped(dir_.string(), 240) + " is not a usable directory: " + ec.message());
   }
   scan();
 }
@@ -139,7 +172,7 @@ void Library::scan() {
     if (!ends_with(name, kPathSuffix)) continue;
     const std::string id = name.substr(0, name.size() - std::strlen(kPathSuffix));
     try {
-      const auto j = config::read_json_file(entry.path());
+      const auto j = read_path_json(entry.path());
       const auto p = Path::from_json(j);
       PathRecord r;
       r.id = id;
@@ -150,7 +183,7 @@ void Library::scan() {
       r.has_demonstration = fs::exists(demo_file(id));
       records_.push_back(r);
     } catch (const std::exception& e) {
-      broken_.push_back(name + ": " + e.what());
+      broken_.push_back(escaped(name, 240) + ": " + e.what());
     }
   }
   std::sort(records_.begin(), records_.end(),
@@ -162,7 +195,7 @@ void Library::scan() {
       active_.id = j.at("id").get<std::string>();
       active_.version = j.at("version").get<std::uint32_t>();
       if (!active_.id.empty() && !contains(active_.id)) {
-        broken_.push_back("active.json names " + active_.id + ", which is not in the library");
+        broken_.push_back("active.json names " + escaped(active_.id) + ", which is not in the library");
         active_.id.clear();
       }
     } catch (const std::exception& e) {
@@ -185,7 +218,7 @@ PathRecord Library::record(const std::string& id) const {
   for (const auto& r : records_) {
     if (r.id == id) return r;
   }
-  throw PathError("no path '" + id + "' in the library " + dir_.string());
+  throw PathError("no path '" + escaped(id) + "' in the library " + escaped(dir_.string(), 240));
 }
 
 std::string Library::add(const Path& path, const std::string& name,
@@ -208,36 +241,51 @@ std::string Library::add(const Path& path, const std::string& name,
   return id;
 }
 
-std::string Library::import_file(const fs::path& file) {
-  nlohmann::json j;
-  try {
-    j = config::read_json_file(file);
-  } catch (const config::ConfigError& e) {
-    throw PathError(e.what());
-  }
-  const auto p = Path::from_json(j);  // validates
+namespace {
+
+// What an imported file's metadata says of it: its name (or `fallback`) and its fit.
+ImportedPath imported(const nlohmann::json& j, const std::string& source, const std::string& fallback) {
+  ImportedPath out{Path::from_json(j), fallback, nlohmann::json::object()};  // validates
   const auto meta = j.value("metadata", nlohmann::json::object());
-  const std::string name = meta.value("name", file.stem().string());
-  nlohmann::json fit = meta.value("fit", nlohmann::json::object());
-  fit["imported_from"] = file.string();
-  return add(p, name, nullptr, fit);
+  if (!meta.is_object()) throw PathError(escaped(source, 240) + ": metadata must be an object");
+  const auto name = meta.find("name");
+  if (name != meta.end()) {
+    if (!name->is_string()) throw PathError(escaped(source, 240) + ": metadata.name must be a string");
+    out.name = name->get<std::string>();
+  }
+  const auto fit = meta.find("fit");
+  if (fit != meta.end() && fit->is_object()) out.fit = *fit;
+  out.fit["imported_from"] = source;
+  return out;
+}
+
+}  // namespace
+
+ImportedPath parse_imported_path(std::string_view text, const std::string& source, const std::string& fallback_name) {
+  return imported(parse_path_json(text, source), source, fallback_name);
+}
+
+std::string Library::import_file(const fs::path& file) {
+  const auto p = imported(read_path_json(file), file.string(), file.stem().string());
+  return add(p.path, p.name, nullptr, p.fit);
+}
+
+std::string Library::import_text(std::string_view text, const std::string& source) {
+  const auto p = parse_imported_path(text, source, "imported path");
+  return add(p.path, p.name, nullptr, p.fit);
 }
 
 Path Library::load(const std::string& id) const {
   record(id);  // throws if unknown
-  try {
-    return Path::from_json(config::read_json_file(path_file(id)));
-  } catch (const config::ConfigError& e) {
-    throw PathError(e.what());
-  }
+  return Path::from_json(read_path_json(path_file(id)));
 }
 
 void Library::remove(const std::string& id) {
   record(id);
-  if (active_.id == id) throw PathError("path '" + id + "' is active: select another one first");
+  if (active_.id == id) throw PathError("path '" + escaped(id) + "' is active: select another one first");
   std::error_code ec;
   fs::remove(path_file(id), ec);
-  if (ec) throw PathError("cannot delete " + path_file(id).string() + ": " + ec.message());
+  if (ec) throw PathError("cannot delete " + escaped(path_file(id).string(), 240) + ": " + ec.message());
   fs::remove(demo_file(id), ec);
   fsync_dir(dir_);
   records_.erase(std::remove_if(records_.begin(), records_.end(),

@@ -60,6 +60,11 @@ Eigen::Vector3d unit_or(const Eigen::Vector3d& v, const Eigen::Vector3d& fallbac
 }
 
 void check_demo(const std::vector<DemoSample>& demo, const FitOptions& o) {
+  if (demo.size() > o.max_samples) {
+    throw PathError("too many samples: the demonstration has " + std::to_string(demo.size()) +
+                    " samples, at most " + std::to_string(o.max_samples) +
+                    " (max_samples) are fitted: record a shorter one or keep every k-th sample");
+  }
   if (demo.size() < o.min_samples) {
     throw PathError("too few samples: the demonstration has " + std::to_string(demo.size()) +
                     " samples, at least " + std::to_string(o.min_samples) +
@@ -228,6 +233,14 @@ void FitOptions::validate() const {
   if (!std::isfinite(smoothing_penalty) || smoothing_penalty < 0) {
     throw PathError(fmt("FitOptions: smoothing_penalty must be >= 0 (got %g)", smoothing_penalty));
   }
+  if (max_samples < min_samples) {
+    throw PathError("FitOptions: max_samples (" + std::to_string(max_samples) + ") must be at least min_samples (" +
+                    std::to_string(min_samples) + ")");
+  }
+  if (!positive(max_length)) throw PathError(fmt("FitOptions: max_length must be positive and finite (got %g m)", max_length));
+  if (max_table_samples < 16) {
+    throw PathError("FitOptions: max_table_samples must be at least 16, got " + std::to_string(max_table_samples));
+  }
 }
 
 Path Path::fit(const std::vector<DemoSample>& demo, const FitOptions& o) {
@@ -246,6 +259,24 @@ Path Path::fit(const std::vector<DemoSample>& demo, const FitOptions& o) {
   }
   std::vector<Point> centroids;
   for (const Bin& b : bins) centroids.push_back(b.centroid);
+  // The bounds on what grows with the length, before anything of that size exists: the
+  // resampled points (length / h), the knots (length / smoothing_length), the first
+  // curve's table (length / (h / 4)) and the path's (length / table_step).
+  double binned = 0;
+  for (std::size_t k = 1; k < centroids.size(); ++k) binned += (centroids[k].position - centroids[k - 1].position).norm();
+  if (binned > o.max_length) {
+    throw PathError(fmt("the tool tip travelled %.1f m along the demonstration, more than the %.1f m a path may "
+                        "be (max_length): are the positions in metres, and is it one motion?",
+                        binned, o.max_length));
+  }
+  const double finest_step = std::min(0.25 * h, o.table_step);
+  const double table_samples = (binned + 4 * h) / finest_step + 2;
+  if (table_samples > static_cast<double>(o.max_table_samples)) {
+    throw PathError(fmt("the path would need %.0f table samples (%.3f m at a step of %g m, the finer of "
+                        "table_step and resample_step / 4)", table_samples, binned, finest_step) +
+                    ", more than " + std::to_string(o.max_table_samples) +
+                    " (max_table_samples): use a coarser table_step or resample_step");
+  }
   double travelled = 0;
   std::vector<Point> q = resample(centroids, h, travelled);
   // The centroids of the end bins lie inside the ends (by half a bin when moving).

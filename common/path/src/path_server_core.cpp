@@ -1,15 +1,24 @@
 #include "avf/path/path_server_core.hpp"
 
-#include <unistd.h>
+#include <algorithm>
 
-#include <fstream>
-
+#include "avf/core/escape.hpp"
 #include "avf/path/tasks.hpp"
 
 namespace avf::path {
 
+namespace {
+
+// A recording the recorder accepts (max_samples) is never refused by the fit for its size.
+PathServerOptions fit_accepts_recordings(PathServerOptions o) {
+  o.fit.max_samples = std::max(o.fit.max_samples, o.max_samples);
+  return o;
+}
+
+}  // namespace
+
 PathServerCore::PathServerCore(PathServerOptions options)
-    : options_(std::move(options)),
+    : options_(fit_accepts_recordings(std::move(options))),
       library_(options_.library_dir),
       // 50: the longest run of lost states the recorder tolerates as one gap.
       recorder_({options_.max_samples, options_.max_lost_fraction, 50}) {}
@@ -57,7 +66,7 @@ CommandOutcome PathServerCore::handle(const LibraryCommand& c) {
       return run(false, [&] {
         std::lock_guard lock(mutex_);
         library_.remove(c.text);  // refuses a missing or the active path
-        return "deleted " + c.text;
+        return "deleted " + escaped(c.text);
       });
     case Kind::kImport: return run(false, [&] { return import(c.text); });
   }
@@ -74,9 +83,9 @@ CommandOutcome PathServerCore::run(bool active_changes, const std::function<std:
 
 std::string PathServerCore::start_recording(const std::string& name) {
   std::lock_guard lock(mutex_);
-  if (recorder_.recording()) throw PathError("already recording '" + recorder_.name() + "'");
+  if (recorder_.recording()) throw PathError("already recording '" + escaped(recorder_.name()) + "'");
   recorder_.start(name);
-  return "recording '" + name + "'";
+  return "recording '" + escaped(name) + "'";
 }
 
 std::string PathServerCore::stop_recording() {
@@ -102,26 +111,17 @@ std::string PathServerCore::select(const std::string& id) {
   std::lock_guard lock(mutex_);
   if (!id.empty()) library_.load(id);  // refuses a missing or unreadable path first
   const auto a = library_.select(id);
-  return id.empty() ? "no active path" : "selected " + id + " v" + std::to_string(a.version);
+  return id.empty() ? "no active path" : "selected " + escaped(id) + " v" + std::to_string(a.version);
 }
 
 std::string PathServerCore::import(const std::string& text) {
-  // Library::import_file validates a file; the command carries the file's contents.
-  const auto tmp = std::filesystem::temp_directory_path() / ("avf-import-" + std::to_string(::getpid()) + ".json");
-  {
-    std::ofstream out(tmp);
-    out << text;
-  }
-  std::string id;
-  try {
-    std::lock_guard lock(mutex_);
-    id = library_.import_file(tmp);
-  } catch (...) {
-    std::filesystem::remove(tmp);
-    throw;
-  }
-  std::filesystem::remove(tmp);
-  return "imported " + id;
+  // The command carries the file's contents (at most kMaxPathFileBytes): parsed and
+  // validated in memory (no temporary file) and outside the lock, so a large file never
+  // holds up the recording listener; only the write to the library takes it.
+  const auto p = parse_imported_path(text, "the imported path (" + std::to_string(text.size()) + " bytes)",
+                                     "imported path");
+  std::lock_guard lock(mutex_);
+  return "imported " + library_.add(p.path, p.name, nullptr, p.fit);
 }
 
 ActivePath PathServerCore::active() const {
@@ -148,7 +148,7 @@ LibraryIndex PathServerCore::index() const {
 
 std::string PathServerCore::status() const {
   std::lock_guard lock(mutex_);
-  if (recorder_.recording()) return "recording '" + recorder_.name() + "', " + std::to_string(recorder_.size()) + " samples";
+  if (recorder_.recording()) return "recording '" + escaped(recorder_.name()) + "', " + std::to_string(recorder_.size()) + " samples";
   const auto a = library_.active();
   return a.id.empty() ? "no active path" : "active " + a.id + " v" + std::to_string(a.version);
 }

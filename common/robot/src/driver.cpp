@@ -43,6 +43,13 @@ std::vector<config::Issue> DriverParams::validate() const {
   if (missed_ticks_to_safe < 1) issues.push_back({"missed_ticks_to_safe", "must be >= 1"});
   if (!(std::isfinite(max_fixture_force) && max_fixture_force > 0))
     issues.push_back({"max_fixture_force", "must be finite and > 0"});
+  // One force budget: a command the fixture may send (|f_ve| up to safety.f_ve_limit, which
+  // fixture-controller checks against the published budget) must not be rejected.
+  if (max_fixture_force < safety.f_ve_limit)
+    issues.push_back({"max_fixture_force", "value " + std::to_string(max_fixture_force) +
+                                               " N is below safety.f_ve_limit " +
+                                               std::to_string(safety.f_ve_limit) +
+                                               " N: a command inside the budget would be rejected"});
   if (!(fault_damping_rate >= 0 && fault_damping_rate * period_s < 1.0))
     issues.push_back({"fault_damping_rate", "must be >= 0 and below 1 / period_s (a held damping torque "
                                             "faster than that is unstable)"});

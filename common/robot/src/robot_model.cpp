@@ -61,31 +61,54 @@ RobotModel::~RobotModel() = default;
 RobotModel::RobotModel(RobotModel&&) noexcept = default;
 RobotModel& RobotModel::operator=(RobotModel&&) noexcept = default;
 
+namespace {
+
+// "" or why `chain` is not the 8-DoF arm the controller is written for.
+std::string structure_problem(const UrdfChain& chain) {
+  const auto name = [](const std::string& n) { return "'" + printable_ascii(n, 80) + "'"; };
+  if (chain.chain.getNrOfJoints() != static_cast<unsigned>(kDof) ||
+      chain.chain.getNrOfSegments() != static_cast<unsigned>(kDof)) {
+    return "expected " + std::to_string(kDof) + " moving joints from " + name(chain.base_link) + " to " +
+           name(chain.tip_link) + ", found " + std::to_string(chain.chain.getNrOfJoints());
+  }
+  if (!chain.joints.back().prismatic)
+    return "the last joint " + name(chain.joints.back().name) + " must be prismatic (the telescopic axis)";
+  for (int i = 0; i + 1 < kDof; ++i) {
+    if (chain.joints[static_cast<std::size_t>(i)].prismatic) {
+      return "joint " + name(chain.joints[static_cast<std::size_t>(i)].name) +
+             " must be revolute (only the last joint is the linear axis)";
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
 void RobotModel::configure(const ModelParams& params) {
   auto issues = params.validate();
   if (!issues.empty()) throw config::ConfigError("robot model", std::move(issues));
-  configure(urdf_chain_from_file(params.urdf.string(), params.base_link, params.tip_link),
-            Eigen::Vector3d(params.gravity[0], params.gravity[1], params.gravity[2]));
+  // Every refusal is a configuration error on the key that names what is wrong: the file
+  // (its contents), or the link base_link / tip_link names.
+  const std::string file = printable_ascii(params.urdf.string(), 400);
+  UrdfChain chain;
+  try {
+    chain = urdf_chain_from_file(params.urdf.string(), params.base_link, params.tip_link);
+  } catch (const UrdfError& e) {
+    for (const UrdfProblem& p : e.problems()) {
+      const char* key = p.subject == UrdfProblem::Subject::kBaseLink ? "base_link"
+                        : p.subject == UrdfProblem::Subject::kTipLink ? "tip_link"
+                                                                       : "urdf";
+      issues.push_back({key, file + ": " + p.text});
+    }
+    throw config::ConfigError("robot model", std::move(issues));
+  }
+  if (const std::string why = structure_problem(chain); !why.empty())
+    throw config::ConfigError("robot model", {{"urdf", file + ": " + why}});
+  configure(std::move(chain), Eigen::Vector3d(params.gravity[0], params.gravity[1], params.gravity[2]));
 }
 
 void RobotModel::configure(UrdfChain chain, const Eigen::Vector3d& gravity) {
-  if (chain.chain.getNrOfJoints() != static_cast<unsigned>(kDof) ||
-      chain.chain.getNrOfSegments() != static_cast<unsigned>(kDof)) {
-    throw std::runtime_error("robot model: expected " + std::to_string(kDof) +
-                             " moving joints from '" + chain.base_link + "' to '" +
-                             chain.tip_link + "', found " +
-                             std::to_string(chain.chain.getNrOfJoints()));
-  }
-  if (!chain.joints.back().prismatic) {
-    throw std::runtime_error("robot model: the last joint '" + chain.joints.back().name +
-                             "' must be prismatic (the telescopic axis)");
-  }
-  for (int i = 0; i + 1 < kDof; ++i) {
-    if (chain.joints[static_cast<std::size_t>(i)].prismatic) {
-      throw std::runtime_error("robot model: joint '" + chain.joints[static_cast<std::size_t>(i)].name +
-                               "' must be revolute (only the last joint is the linear axis)");
-    }
-  }
+  if (const std::string why = structure_problem(chain); !why.empty()) throw std::runtime_error("robot model: " + why);
   auto impl = std::make_unique<Impl>(std::move(chain), gravity);
   for (int i = 0; i < kDof; ++i) impl->joints[static_cast<std::size_t>(i)] = impl->urdf.joints[static_cast<std::size_t>(i)];
   impl->flange_segments = kDof - 1;

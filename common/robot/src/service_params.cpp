@@ -1,5 +1,10 @@
 #include "avf/robot/service_params.hpp"
 
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
+
 namespace avf::robot {
 
 void DriverServiceParams::declare(config::Section& top) {
@@ -13,6 +18,15 @@ void DriverServiceParams::declare(config::Section& top) {
              "realtime: part of the period to wait for the fixture command of the current tick");
     s.number("lockstep_timeout_s", lockstep_timeout_s, {.min = 1e-4, .max = 10.0}, "s",
              "lockstep: wall-clock wait for this tick's command before the tick counts it missed");
+    s.number("lockstep_gone_wait_s", lockstep_gone_wait_s, {.min = 1e-4, .max = 0.1}, "s",
+             "lockstep: the wait instead, for an input whose publisher is known to be gone (no writer "
+             "matched, or lockstep_timeouts_to_gone full waits in a row heard nothing from it): a dead "
+             "fixture-controller then costs that many full waits and this per further tick until the "
+             "watchdog's SAFE (missed_ticks_to_safe ticks); the full wait again once a writer matches or "
+             "any sample of the input arrives (docs/robot.md, Clocks)");
+    s.integer("lockstep_timeouts_to_gone", lockstep_timeouts_to_gone, {.min = 1, .max = 1000}, "ticks",
+              "lockstep: this many ticks in a row that waited lockstep_timeout_s and heard nothing at "
+              "all from an input's publisher make it gone");
     s.number("wait_for_peers_s", wait_for_peers_s, {.min = 0.0, .max = 600.0}, "s",
              "before the first tick, wait up to this long for a fixture-command publisher and a "
              "robot-state subscriber and handshake tick 0 with them (scripted and lockstep runs start "
@@ -43,6 +57,9 @@ void DriverServiceParams::declare(config::Section& top) {
       r.integer("cpu", cpu, {.min = -1, .max = 1023}, "", "pin the control thread to a CPU (-1: no)");
     });
     s.require(clock != "lockstep" || backend == "sim", "clock", "lockstep needs the sim backend");
+    s.require(lockstep_gone_wait_s <= lockstep_timeout_s, "lockstep_gone_wait_s",
+              (std::ostringstream() << lockstep_gone_wait_s << " s must not exceed lockstep_timeout_s ("
+                                    << lockstep_timeout_s << " s)").str());
   });
 }
 
@@ -54,6 +71,42 @@ PedalGateParams DriverServiceParams::pedal_gate() const {
 
 HandWrenchHoldParams DriverServiceParams::hand_wrench() const {
   return {.timeout_ticks = static_cast<std::uint64_t>(hand_wrench_timeout_ticks), .max_force = max_hand_force};
+}
+
+ResponderPresenceParams DriverServiceParams::input_presence() const {
+  if (!lockstep()) {
+    // Real time: a fraction of the 1 ms period is short already; a gone peer changes nothing.
+    const auto period_ns = static_cast<std::int64_t>(std::llround(driver.period_s * 1e9));
+    const auto wait_ns = static_cast<std::int64_t>(command_wait_fraction * static_cast<double>(period_ns));
+    return {.full_wait_ns = wait_ns, .gone_wait_ns = wait_ns, .timeouts_to_gone = lockstep_timeouts_to_gone};
+  }
+  return {.full_wait_ns = static_cast<std::int64_t>(lockstep_timeout_s * 1e9),
+          .gone_wait_ns = static_cast<std::int64_t>(lockstep_gone_wait_s * 1e9),
+          .timeouts_to_gone = lockstep_timeouts_to_gone};
+}
+
+std::vector<config::Issue> DriverServiceParams::check_resources() const {
+  std::vector<config::Issue> issues;
+  const auto add = [&issues](const std::string& prefix, std::vector<config::Issue> found) {
+    for (config::Issue& i : found) issues.push_back({prefix + i.key, std::move(i.reason)});
+  };
+  add("robot_driver.", driver.validate());  // Driver::configure's rules (model.* included)
+  if (backend == "sim") {
+    SimParams as_run = sim;
+    as_run.period_s = driver.period_s;  // robot-driver steps the simulation at its own period
+    add("robot_driver.sim.", as_run.validate());
+  }
+  // The model as Driver::configure and SimPlant::configure load it: the URDF read, its
+  // physical checks and the 8-DoF structure (once its keys are valid at all).
+  if (driver.model.validate().empty()) {
+    try {
+      RobotModel model;
+      model.configure(driver.model);
+    } catch (const config::ConfigError& e) {
+      add("robot_driver.model.", e.issues());
+    }
+  }
+  return issues;
 }
 
 RealtimeOptions DriverServiceParams::realtime() const {

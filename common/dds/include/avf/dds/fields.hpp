@@ -22,6 +22,10 @@ template <class V> void visit_fields(msg::RobotState& m, V& v) {
 template <class V> void visit_fields(msg::FixtureCommand& m, V& v) {
   AVF_F(stamp_ns); AVF_F(seq); AVF_F(f_ve); AVF_F(engaged); AVF_F(path_version);
 }
+template <class V> void visit_fields(msg::ForceBudget& m, V& v) {
+  AVF_F(stamp_ns); AVF_F(source); AVF_F(f_ve_limit); AVF_F(f_ve_rate_limit); AVF_F(f_ve_reject);
+  AVF_F(period_s); AVF_F(tip_mass_min); AVF_F(k_max); AVF_F(d_max);
+}
 template <class V> void visit_fields(msg::FixtureState& m, V& v) {
   AVF_F(stamp_ns); AVF_F(seq); AVF_F(path_id); AVF_F(path_version); AVF_F(clutch); AVF_F(s);
   AVF_F(s_dot); AVF_F(x_d); AVF_F(e_t); AVF_F(e_n); AVF_F(e_b); AVF_F(deviation);
@@ -29,7 +33,7 @@ template <class V> void visit_fields(msg::FixtureState& m, V& v) {
   AVF_F(f_ve_tnb); AVF_F(f_h_tnb);
 }
 template <class V> void visit_fields(msg::FixtureParameters& m, V& v) {
-  AVF_F(revision); AVF_F(shape); AVF_F(virtual_mass); AVF_F(virtual_damping); AVF_F(k_t);
+  AVF_F(revision); AVF_F(request_id); AVF_F(requester); AVF_F(shape); AVF_F(virtual_mass); AVF_F(virtual_damping); AVF_F(k_t);
   AVF_F(d_t); AVF_F(k_n); AVF_F(k_b); AVF_F(d_n); AVF_F(d_b); AVF_F(delta_bar_n);
   AVF_F(delta_bar_b); AVF_F(alpha); AVF_F(f_max); AVF_F(f_rate_max);
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "avf/dds/types.hpp"
+#include "avf/fixture/force_budget.hpp"
 #include "avf/fixture/path_handoff.hpp"
 #include "avf/fixture/virtual_fixture.hpp"
 
@@ -29,17 +30,13 @@ std::string message_field(const std::string& config_key);
 // field beside the configuration key where they differ.
 std::string params_refusal(const std::vector<config::Issue>& issues);
 
-// What to do with a live FixtureParameters sample, given the revision and the set in
-// force: ignore it (our own echo or an older revision), refuse it (any value outside
-// the configuration's bounds; `reason` says which, for the diagnostic) or apply `params`.
-struct LiveParamsDecision {
-  enum class Action { kIgnore, kRefuse, kApply };
-  Action action = Action::kIgnore;
-  fixture::FixtureParams params;
-  std::string reason;
-};
-LiveParamsDecision decide_live_params(const msg::FixtureParameters& m, std::uint32_t applied_revision,
-                                      const fixture::FixtureParams& in_force);
+// The robot's budget as the fixture checks it (validity is ForceBudget::valid()'s).
+fixture::ForceBudget budget_from_msg(const msg::ForceBudget& m);
+
+// The reply text of a live set's outcome: the outcome's sentence, then the issues with
+// their message fields ("revision 3 refused, keeping revision 2: f_ve_max (field f_max):
+// value 45 N exceeds robot-driver's force limit 20 N").
+std::string outcome_text(const std::string& message, const std::vector<config::Issue>& issues);
 
 // --- RobotState -> the fixture -------------------------------------------------------
 

@@ -1,8 +1,10 @@
 // The experiment-logger's reader: like dds::Reader, with the history of the control
 // topics deepened (their profile keeps one sample: the controller wants the newest, the
-// logger wants them all), and the publishing writer's identity for the row.
+// logger wants them all), the publishing writer's identity for the row, and its writers
+// matched and lost (the outages of publishers, docs/logger.md).
 #pragma once
 
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -46,10 +48,23 @@ template <class T>
 class LogReader : private eprosima::fastdds::dds::DataReaderListener {
  public:
   using Callback = std::function<void(const T&, const eprosima::fastdds::dds::SampleInfo&)>;
+  // What happened to the topic's writers, from the middleware's listener thread: one
+  // matched or was lost (unmatched: deleted, or its participant's lease ran out), by
+  // writer_id(); or one offers less than this reader asks (kIncompatible: Fast DDS names
+  // the policy, not the writer, so `writer` is then the QoS policy id,
+  // eprosima::fastdds::dds::QosPolicyId_t: 2 durability, 11 reliability).
+  enum class WriterChange { kMatched, kLost, kIncompatible };
+  using WriterCallback = std::function<void(std::uint64_t writer, WriterChange change)>;
 
   // min_depth: history depth of a control-profile reader (the others keep their profile).
+  // durable: ask for the writers' history (TRANSIENT_LOCAL) where the topic's profile is
+  // reliable and its writer profile offers it (configs/qos/avf_qos.xml: stream): a
+  // restarted logger then receives what was published while it was down, up to the
+  // writer's depth (docs/logger.md sizes it). A writer of another profiles file that
+  // offers only VOLATILE is then incompatible (reported through on_writer).
   // Throws DdsError if the profile is missing or the reader cannot be created.
-  LogReader(Participant& p, std::int32_t min_depth, Callback cb) : participant_(p), cb_(std::move(cb)) {
+  LogReader(Participant& p, std::int32_t min_depth, Callback cb, WriterCallback on_writer = {}, bool durable = false)
+      : participant_(p), cb_(std::move(cb)), on_writer_(std::move(on_writer)) {
     namespace fdds = eprosima::fastdds::dds;
     const auto& info = TopicOf<T>::info;
     auto& topic = p.topic(info, new typename TopicOf<T>::pubsub());
@@ -71,7 +86,18 @@ class LogReader : private eprosima::fastdds::dds::DataReaderListener {
       // history instead; the writer still never waits for it.
       qos.data_sharing().off();
     }
-    reader_ = p.subscriber().create_datareader(&topic, qos, this, fdds::StatusMask::data_available());
+    // Only where the profiles file makes the topic's writers offer it (a request above
+    // the offer would match no writer at all).
+    fdds::DataWriterQos offered;
+    if (durable && qos.reliability().kind == fdds::RELIABLE_RELIABILITY_QOS &&
+        p.publisher().get_datawriter_qos_from_profile(std::string(info.qos), offered) ==
+            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK &&
+        offered.durability().kind >= fdds::TRANSIENT_LOCAL_DURABILITY_QOS) {
+      qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    }
+    reader_ = p.subscriber().create_datareader(&topic, qos, this,
+                                               fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched()
+                                                                                  << fdds::StatusMask::requested_incompatible_qos());
     if (reader_ == nullptr) throw DdsError("cannot create the logger's reader on " + std::string(info.name));
   }
   ~LogReader() override {
@@ -82,6 +108,23 @@ class LogReader : private eprosima::fastdds::dds::DataReaderListener {
   LogReader& operator=(const LogReader&) = delete;
 
  private:
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
+    if (!on_writer_ || status.current_count_change == 0) return;
+    // The same hash as a sample's writer column: SampleInfo's publication_handle and
+    // this handle are both the writer's GUID.
+    eprosima::fastdds::dds::SampleInfo info;
+    info.publication_handle = status.last_publication_handle;
+    on_writer_(writer_id(info), status.current_count_change > 0 ? WriterChange::kMatched : WriterChange::kLost);
+  }
+
+  void on_requested_incompatible_qos(eprosima::fastdds::dds::DataReader*,
+                                     const eprosima::fastdds::dds::RequestedIncompatibleQosStatus& status) override {
+    if (on_writer_ && status.total_count_change > 0) {
+      on_writer_(static_cast<std::uint64_t>(status.last_policy_id), WriterChange::kIncompatible);
+    }
+  }
+
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     eprosima::fastdds::dds::SampleInfo info;
     while (reader->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
@@ -91,6 +134,7 @@ class LogReader : private eprosima::fastdds::dds::DataReaderListener {
 
   Participant& participant_;
   Callback cb_;
+  WriterCallback on_writer_;
   T sample_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
 };

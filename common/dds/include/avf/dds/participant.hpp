@@ -24,6 +24,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "avf/dds/types.hpp"
 
@@ -66,8 +67,19 @@ class Participant {
   std::map<std::string, eprosima::fastdds::dds::Topic*, std::less<>> topics_;
 };
 
-// Loads the XML profiles once per process (before any default QoS is read).
+// Loads the XML profiles once per process (before any default QoS is read): `file`, else
+// FASTDDS_DEFAULT_PROFILES_FILE. Throws DdsError naming the file and what is wrong.
 void load_profiles(const std::filesystem::path& file);
+
+// What the start checks before it creates a participant (and `--check-config` with it):
+// loads the profiles as load_profiles does and looks for `participant_profile` and, for
+// every QoS class of topics::kAll, a data_writer and a data_reader profile. Each problem
+// names the file (or the variable that named it) and the element; empty: all there.
+struct ProfileProblem {
+  bool participant_profile = false;  // about that name (else about the file)
+  std::string text;
+};
+std::vector<ProfileProblem> check_profiles(const std::filesystem::path& file, const std::string& participant_profile);
 
 namespace detail {
 eprosima::fastdds::dds::DataWriter* make_writer(Participant& p, const topics::TopicInfo& info,

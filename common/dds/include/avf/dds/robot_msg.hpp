@@ -1,13 +1,14 @@
 // robot-driver's conversions between the avf_robot core and the IDL types: the
 // RobotState sender (DriverSnapshot -> msg::RobotState, the same message every tick, no
 // allocation), the listeners' samples (msg -> the trivially copyable samples the control
-// thread takes from its mailboxes) and the sim reset's reply.
+// thread takes from its mailboxes) and the force budget.
 #pragma once
 
 #include <cstddef>
 
 #include "avf/dds/types.hpp"
 #include "avf/robot/driver.hpp"
+#include "avf/robot/force_budget.hpp"
 #include "avf/robot/hand_wrench_hold.hpp"
 #include "avf/robot/pedal_gate.hpp"
 #include "avf/robot/sim_reset_request.hpp"
@@ -26,6 +27,21 @@ inline msg::RobotMode to_msg(robot::DriverMode m) {
     case robot::DriverMode::kFault: return msg::ROBOT_MODE_FAULT;
   }
   return msg::ROBOT_MODE_FAULT;
+}
+
+// The latched ForceBudget of the driver, stamped `stamp_ns` (wall clock).
+inline msg::ForceBudget budget_to_msg(const robot::ForceBudget& b, std::int64_t stamp_ns) {
+  msg::ForceBudget m;
+  m.stamp_ns(stamp_ns);
+  m.source("robot-driver");
+  m.f_ve_limit(b.f_ve_limit);
+  m.f_ve_rate_limit(b.f_ve_rate_limit);
+  m.f_ve_reject(b.f_ve_reject);
+  m.period_s(b.period_s);
+  m.tip_mass_min(b.tip_mass_min);
+  m.k_max(b.k_max);
+  m.d_max(b.d_max);
+  return m;
 }
 
 template <class Array, class Vec>
@@ -67,16 +83,6 @@ inline robot::HandWrenchSample to_sample(const msg::HandWrench& w) {
 
 inline robot::PedalSample to_sample(const msg::Pedal& m, std::int64_t received_ns) {
   return {.pressed = m.pressed(), .received_ns = received_ns, .stamp_ns = m.stamp_ns()};
-}
-
-// The answer to COMMAND_SIM_RESET_ROBOT `command_id` (service thread).
-inline void fill_reply(std::uint64_t command_id, robot::SimResetRequest::Outcome o, std::int64_t stamp_ns,
-                       msg::CommandReply& r) {
-  r.stamp_ns(stamp_ns);
-  r.command_id(command_id);
-  r.responder("robot-driver");
-  r.ok(o == robot::SimResetRequest::Outcome::kDone);
-  r.message(robot::SimResetRequest::text(o));
 }
 
 }  // namespace avf

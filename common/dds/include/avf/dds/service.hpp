@@ -7,11 +7,14 @@
 //         [](avf::ServiceContext& ctx, MyParams& p) { ...; ctx.ready(); while (ctx.wait_for_stop(100ms)) {...} });
 //   }
 //
-// Exit codes: 0 clean stop, 1 runtime failure, 2 bad command line or configuration.
+// Exit codes: 0 clean stop, 1 runtime failure, 2 bad command line or configuration
+// (also what the configuration names: a QoS profiles file or profile, and whatever the
+// service's check_resources() finds, e.g. robot-driver's URDF).
 #pragma once
 
 #include <atomic>
 #include <chrono>
+#include <concepts>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -21,6 +24,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -106,20 +110,35 @@ class ServiceContext {
 };
 
 namespace detail {
+// What the configuration names, checked after binding: issues with full key paths.
+using ResourceCheck = std::function<std::vector<config::Issue>()>;
+
 // Runs the whole lifecycle; `declare` declares the service's own keys on the top
-// section, `body` runs until a stop is requested.
+// section, `check_resources` (may be empty) checks what they name, `body` runs until a
+// stop is requested.
 int run_service(const std::string& name, int argc, char** argv,
-                const std::function<void(config::Section&)>& declare,
+                const std::function<void(config::Section&)>& declare, const ResourceCheck& check_resources,
                 const std::function<void(ServiceContext&)>& body);
 }  // namespace detail
 
-// Params: default-constructible, with `void declare(config::Section& top)`.
+// Params: default-constructible, with `void declare(config::Section& top)`, and optionally
+// `std::vector<config::Issue> check_resources() const`: the checks of the files,
+// directories and models the configuration names that the start needs (each issue on its
+// full key, e.g. "robot_driver.model.urdf"). run_service runs them, and its own of the QoS
+// profiles (dds.*), after binding and before both `--check-config`'s answer and the body,
+// so the check and the real start refuse the same things, with the same message and exit 2.
 template <class Params>
 int run_service(const std::string& name, int argc, char** argv,
                 const std::function<void(ServiceContext&, Params&)>& body) {
   Params params;
+  detail::ResourceCheck check;
+  if constexpr (requires(const Params& p) {
+                  { p.check_resources() } -> std::convertible_to<std::vector<config::Issue>>;
+                }) {
+    check = [&params] { return params.check_resources(); };
+  }
   return detail::run_service(
-      name, argc, argv, [&params](config::Section& top) { params.declare(top); },
+      name, argc, argv, [&params](config::Section& top) { params.declare(top); }, check,
       [&](ServiceContext& ctx) { body(ctx, params); });
 }
 

@@ -21,6 +21,7 @@ struct TopicInfo {
 
 inline constexpr TopicInfo kRobotState{"avf/robot_state", "avf::msg::RobotState", kQosControl};
 inline constexpr TopicInfo kFixtureCommand{"avf/fixture_command", "avf::msg::FixtureCommand", kQosControl};
+inline constexpr TopicInfo kForceBudget{"avf/force_budget", "avf::msg::ForceBudget", kQosLatched};
 inline constexpr TopicInfo kFixtureState{"avf/fixture_state", "avf::msg::FixtureState", kQosTelemetry};
 inline constexpr TopicInfo kFixtureParameters{"avf/fixture_parameters", "avf::msg::FixtureParameters", kQosLatched};
 inline constexpr TopicInfo kPath{"avf/path", "avf::msg::Path", kQosLatched};
@@ -39,7 +40,7 @@ inline constexpr TopicInfo kHandWrench{"avf/sim/hand_wrench", "avf::msg::HandWre
 inline constexpr TopicInfo kMuscleDrive{"avf/sim/muscle_drive", "avf::msg::MuscleDrive", kQosStream};
 
 inline constexpr std::array kAll{
-    kRobotState, kFixtureCommand, kFixtureState, kFixtureParameters, kPath, kPathLibrary,
+    kRobotState, kFixtureCommand, kForceBudget, kFixtureState, kFixtureParameters, kPath, kPathLibrary,
     kEmgFrame, kEmgDeviceStatus, kActivation, kCalibration, kPedal,
     kSessionCommand, kCommandReply, kSessionState, kHeartbeat, kDiagnostic,
     kHandWrench, kMuscleDrive};

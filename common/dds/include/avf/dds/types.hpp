@@ -35,6 +35,7 @@ struct TopicOf;
 
 AVF_BIND_TOPIC(RobotState, kRobotState)
 AVF_BIND_TOPIC(FixtureCommand, kFixtureCommand)
+AVF_BIND_TOPIC(ForceBudget, kForceBudget)
 AVF_BIND_TOPIC(FixtureState, kFixtureState)
 AVF_BIND_TOPIC(FixtureParameters, kFixtureParameters)
 AVF_BIND_TOPIC(Path, kPath)
@@ -62,7 +63,7 @@ bool with_topic_type(std::string_view name, F&& f) {
     f.template operator()<avf::msg::Type>();                       \
     return true;                                                   \
   }
-  AVF_TRY(RobotState) AVF_TRY(FixtureCommand) AVF_TRY(FixtureState)
+  AVF_TRY(RobotState) AVF_TRY(FixtureCommand) AVF_TRY(ForceBudget) AVF_TRY(FixtureState)
   AVF_TRY(FixtureParameters) AVF_TRY(Path) AVF_TRY(PathLibraryIndex) AVF_TRY(EmgFrame) AVF_TRY(EmgDeviceStatus)
   AVF_TRY(Activation) AVF_TRY(Calibration) AVF_TRY(Pedal) AVF_TRY(SessionCommand)
   AVF_TRY(CommandReply) AVF_TRY(SessionState) AVF_TRY(Heartbeat) AVF_TRY(Diagnostic)

@@ -78,8 +78,11 @@ class Decoder {
   // Drops a partial packet (call after a silence longer than a packet takes).
   void reset() noexcept { have_ = 0; }
   bool idle() const { return have_ == 0; }
-  std::uint64_t dropped_bytes() const { return dropped_; }
+  std::uint64_t dropped_bytes() const { return dropped_; }        // resynchronisation
   std::uint64_t oversize_packets() const { return oversize_; }
+  // Every byte that went into no packet: dropped while resynchronising, plus the header
+  // and payload bytes of oversize packets (garbage on the port shows here first).
+  std::uint64_t discarded_bytes() const { return dropped_ + kHeaderSize * oversize_ + skipped_; }
 
  private:
   std::array<std::uint8_t, kHeaderSize> header_{};
@@ -87,8 +90,12 @@ class Decoder {
   std::size_t expected_ = 0;      // its payload length
   std::size_t skip_ = 0;          // payload bytes of an oversize packet still to skip
   Packet building_{};
-  std::uint64_t dropped_ = 0, oversize_ = 0;
+  std::uint64_t dropped_ = 0, oversize_ = 0, skipped_ = 0;
 };
+
+// True for the events a Myo client uses (the parse_* below); a packet that is one of them
+// but fails its parse_* is malformed, any other event is ignored.
+bool used_event(const Packet& p) noexcept;
 
 // Commands.
 Packet gap_discover(std::uint8_t mode);  // mode 1: generic discovery

@@ -51,6 +51,10 @@ struct EmgSourceStatus {
   std::uint64_t samples_lost = 0;
   std::uint32_t reconnects = 0;
   const char* detail = "idle";       // static string: "scanning", "streaming", ...
+  // The myo source: what came from the port but could not be used (bgapi::Decoder's
+  // discarded bytes; packets too short for the message they name). 0 for the others.
+  std::uint64_t rx_bytes_discarded = 0;
+  std::uint64_t rx_packets_malformed = 0;
 };
 
 // True when a sample value is at the converter's rail (the Myo clips at +-127; -128 too).

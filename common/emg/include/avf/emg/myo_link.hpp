@@ -155,6 +155,16 @@ class MyoLink final : public EmgSource {
   std::uint8_t connection() const { return conn_; }
   double current_backoff_s() const { return backoff_s_; }
   std::uint64_t frames_overflowed() const { return frames_overflowed_; }
+  // What the dongle sent that was of no use, since configure(): garbage on the port (a
+  // wrong device or baud rate) shows as discarded bytes and malformed packets (also in
+  // status()); ignored packets are well formed but not for us (other events, responses
+  // to no pending command).
+  struct RxCounters {
+    std::uint64_t bytes_discarded = 0;   // bgapi::Decoder::discarded_bytes()
+    std::uint64_t packets_malformed = 0; // a used event or an awaited response too short to parse
+    std::uint64_t packets_ignored = 0;
+  };
+  RxCounters rx_counters() const { return {rx_.discarded_bytes(), malformed_packets_, ignored_packets_}; }
 
  private:
   struct Write {
@@ -201,6 +211,7 @@ class MyoLink final : public EmgSource {
   std::array<EmgFrame, 64> frames_{};
   std::size_t frame_head_ = 0, frame_count_ = 0;
   std::uint64_t frames_overflowed_ = 0;
+  std::uint64_t malformed_packets_ = 0, ignored_packets_ = 0;
   // Backoff and status.
   double backoff_s_ = 0.5;
   std::int64_t backoff_until_ = 0;

@@ -24,7 +24,8 @@ class RecordQueue {
   RecordQueue(std::size_t capacity, std::size_t tables, std::size_t notify_rows);
 
   // Any thread. Never blocks beyond the queue's short lock. false: the queue was full,
-  // the row is dropped and counted.
+  // the row is dropped and counted. A writer event (RowKind other than kSample) is
+  // queued even then (it may grow the queue's storage by its few entries).
   bool push(Row&& row);
 
   // Consumer: waits up to `timeout` for rows (returns early once notify_rows are queued

@@ -34,6 +34,11 @@ struct TableSchema {
   bool latched = false;
 };
 
+// What a Row carries: a sample, or (no values) a change of the topic's writers seen by
+// the logger's reader: `writer` matched, or lost (unmatched: the publisher stopped or its
+// participant's lease ran out).
+enum class RowKind : std::uint8_t { kSample, kWriterMatched, kWriterLost };
+
 // One received sample. `table` indexes the schema list the logger was built with;
 // `writer` identifies the publishing DDS writer (hash of its GUID), so that streams of
 // several publishers on one topic (pedal, heartbeats) are counted separately.
@@ -43,6 +48,7 @@ struct Row {
   std::uint64_t writer = 0;
   std::uint32_t trial = 0;     // filled by SessionLogger::push: trial open at reception, 0: none
   std::vector<Value> values;   // one per schema column, in order
+  RowKind kind = RowKind::kSample;  // last, so that Row{table, recv_ns, ...} stays a sample
 };
 
 // Throws std::invalid_argument if a name is not a plain SQL identifier, a column repeats,

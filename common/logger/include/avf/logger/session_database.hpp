@@ -16,7 +16,8 @@
 
 namespace avf::logger {
 
-inline constexpr int kSchemaVersion = 1;
+// 2: gaps.estimated and gaps.detail (added to a schema-1 database when it is reopened).
+inline constexpr int kSchemaVersion = 2;
 
 struct TrialRecord {
   std::int64_t id = 0;
@@ -64,8 +65,13 @@ class SessionDatabase {
   // f_h_*, in_contact), for the metrics.
   std::vector<TrialSample> robot_samples(std::int64_t trial);
   // Rows per topic table and missing samples per table for a trial, as a JSON object
-  // {"robot_state": {"rows": N, "missing": M, "gaps": G, "overflow": O}, ...}.
+  // {"robot_state": {"rows": N, "missing": M, "gaps": G, "overflow": O, "expected": N + M,
+  //  "by_reason": {"writer_lost": {"missing": m, "gaps": g, "estimated": false}, ...}}, ...}
+  // (by_reason only where G > 0).
   std::string trial_summary(std::int64_t trial);
+  // The session's gaps per reason, as "G gaps, M samples missing (sequence: ..., writer_lost: ...)"
+  // or "no gaps".
+  std::string gap_totals();
 
   const std::vector<TableSchema>& tables() const { return tables_; }
 

@@ -8,7 +8,8 @@
 // wakes every batch_period_s or as soon as batch_rows rows are queued, and commits
 // everything queued in one transaction, together with the gaps the sequence numbers
 // reveal and the last seq per stream (seq_state), so the database is consistent at every
-// commit. Session and trial commands run on the writer thread too (one connection, one
+// commit. Writers matched and lost travel the same queue (writer_event), so a lost
+// writer's last samples are counted before its loss. Session and trial commands run on the writer thread too (one connection, one
 // thread), called from one control thread at a time.
 //
 // Restart safety: the open session is named by <database_dir>/current_session.json,
@@ -108,6 +109,11 @@ class SessionLogger {
 
   // Any thread. Tags the row with the open trial; false: queue full (dropped, counted).
   bool push(Row&& row);
+  // Any thread (a reader's listener): a writer of `table`'s topic matched or was lost,
+  // now. Queued behind the samples already pushed, never dropped; a lost writer's outage
+  // becomes a gap (reason writer_lost) once a writer takes over or the trial stops, and
+  // both are events (writer_matched, writer_lost).
+  void writer_event(std::uint32_t table, std::uint64_t writer, bool matched);
   std::uint32_t current_trial() const { return current_trial_.load(std::memory_order_relaxed); }
 
   // Control: one thread at a time. Each answers with a sentence a person reads.
@@ -140,6 +146,7 @@ class SessionLogger {
 
   LoggerOptions options_;
   std::vector<TableSchema> tables_;
+  std::vector<int> stamp_column_;  // per table: index of an INTEGER stamp_ns column, -1: none
   RecordQueue queue_;
   std::atomic<std::uint32_t> current_trial_{0};
 

@@ -14,11 +14,21 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "avf/path/path.hpp"
 
 namespace avf::path {
+
+// A path file's contents, parsed and validated (Path::from_json), ready for Library::add.
+struct ImportedPath {
+  Path path;
+  std::string name;    // metadata.name, else the fallback given
+  nlohmann::json fit;  // metadata.fit, plus "imported_from": the source
+};
+// Throws PathError (size over kMaxPathFileBytes, not JSON, not a valid path file).
+ImportedPath parse_imported_path(std::string_view text, const std::string& source, const std::string& fallback_name);
 
 struct PathRecord {
   std::string id;
@@ -42,8 +52,13 @@ class Library {
   // a time stamp, unique in the library). `fit` is recorded in the metadata.
   std::string add(const Path& path, const std::string& name,
                   const std::vector<DemoSample>* demonstration, const nlohmann::json& fit);
-  // Imports a path file (validated by Path::from_json); returns its new id.
+  // Imports a path file (validated by Path::from_json; at most kMaxPathFileBytes);
+  // returns its new id. The name is the file's metadata.name, else its stem.
   std::string import_file(const std::filesystem::path& file);
+  // The same for a path file's contents (path-server's import command carries them):
+  // `source` names it in messages and in the metadata ("imported_from"); the name is the
+  // text's metadata.name, else "imported path". Throws PathError.
+  std::string import_text(std::string_view text, const std::string& source);
   Path load(const std::string& id) const;  // throws PathError
   PathRecord record(const std::string& id) const;
   void remove(const std::string& id);      // throws PathError if absent or active
@@ -70,6 +85,18 @@ class Library {
   std::vector<std::string> broken_;
   Active active_;
 };
+
+// The largest path file read, loaded or imported (over DDS too: vfctl path import):
+// 16 MiB, about 10 m of path at the default 0.2 mm table step (~300 bytes per table
+// sample written with dump(1)); a task path of 0.3 m is about 450 KB. A larger file is
+// refused before it is read, so a wrong file costs neither time nor memory.
+inline constexpr std::size_t kMaxPathFileBytes = std::size_t{16} << 20;
+
+// A path file's JSON from its text (at most kMaxPathFileBytes): throws PathError naming
+// `source` and, for a syntax error, its line and column; input is never quoted raw.
+nlohmann::json parse_path_json(std::string_view text, const std::string& source);
+// Reads `file` (refused unread if larger than kMaxPathFileBytes) and parses it.
+nlohmann::json read_path_json(const std::filesystem::path& file);
 
 // Writes `text` to `file` atomically (temporary file in the same directory, fsync,
 // rename, fsync of the directory). Throws PathError on failure.

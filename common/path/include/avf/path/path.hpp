@@ -50,6 +50,15 @@ struct FitOptions {
   // not pulled); 0: plain least squares. The smoothing comes mostly from
   // smoothing_length; this damps the wiggles noise leaves between knots.
   double smoothing_penalty = 0.005;
+  // Bounds (issue 15: a 50 MB file once ran for minutes into gigabytes). The work and
+  // memory of a fit grow with the samples and with the distance the tip travelled: the
+  // resampled points, the knots and the table samples are that distance over a step, so
+  // a demonstration in millimetres instead of metres, or noise of centimetres, asks for
+  // millions of each. Each bound is checked before anything of that size is allocated,
+  // and the refusal names it. About 250 bytes per sample and 100 per table sample.
+  std::size_t max_samples = 1'000'000;      // 16 min at 1 kHz
+  double max_length = 10.0;                 // distance travelled by the tip (binned) [m]
+  std::size_t max_table_samples = 2'000'000;  // of the finer of the two tables (see path_fit.cpp)
   void validate() const;            // throws PathError naming the bad option
 };
 
@@ -66,7 +75,9 @@ class Path {
   Path() = default;
 
   // Fits a path to a demonstration; throws PathError with the reason if it is degenerate
-  // (too few samples, too short, not moving, non-finite values, axis parallel to motion).
+  // (too few samples, too short, not moving, non-finite values, axis parallel to motion)
+  // or beyond a bound of FitOptions (max_samples, max_length, max_table_samples). Time
+  // and memory are linear in the samples and in the length (60 000 samples: ~30 ms).
   // Samples must be in time order (t non-decreasing). The table step is table_step
   // adjusted so that it divides the length (table_step() returns the step used).
   // How: src/core/path_fit.cpp.

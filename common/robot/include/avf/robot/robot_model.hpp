@@ -56,10 +56,12 @@ class RobotModel {
   RobotModel(RobotModel&&) noexcept;
   RobotModel& operator=(RobotModel&&) noexcept;
 
-  // Loads the URDF. Throws config::ConfigError (bad parameters) or std::runtime_error
-  // (URDF unreadable, wrong structure) with the offending names.
+  // Loads and checks the URDF (urdf_chain.hpp: the physical checks; here: the structure).
+  // Throws config::ConfigError for anything wrong, each issue on the key that names it
+  // ("urdf": the file's contents, the reason starting with the file; "base_link",
+  // "tip_link": a link that is missing or not a chain), every problem found at once.
   void configure(const ModelParams& params);
-  // Same from a parsed chain (tests).
+  // Same from a parsed chain (tests); throws std::runtime_error for a wrong structure.
   void configure(UrdfChain chain, const Eigen::Vector3d& gravity);
   bool configured() const { return impl_ != nullptr; }
 

@@ -5,12 +5,14 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "avf/core/config.hpp"
 #include "avf/core/periodic_loop.hpp"
 #include "avf/robot/driver.hpp"
 #include "avf/robot/hand_wrench_hold.hpp"
 #include "avf/robot/pedal_gate.hpp"
+#include "avf/robot/responder_presence.hpp"
 #include "avf/robot/sim_plant.hpp"
 
 namespace avf::robot {
@@ -20,6 +22,8 @@ struct DriverServiceParams {
   std::string clock = "realtime";          // "realtime" or "lockstep"
   double command_wait_fraction = 0.5;      // realtime: part of the period to wait for the inputs
   double lockstep_timeout_s = 0.1;         // lockstep: wall-clock wait for the inputs [s]
+  double lockstep_gone_wait_s = 0.010;     // lockstep: the wait for an input whose peer is gone [s]
+  std::int64_t lockstep_timeouts_to_gone = 2;  // lockstep: full waits in a row that make a peer gone
   double wait_for_peers_s = 0.0;           // before tick 0 [s]
   std::int64_t stop_after_ticks = 0;       // 0: never
   std::string enable_source = "pedal";     // "pedal" or "always"
@@ -39,7 +43,18 @@ struct DriverServiceParams {
   bool lockstep() const { return clock == "lockstep"; }
   PedalGateParams pedal_gate() const;
   HandWrenchHoldParams hand_wrench() const;
+  // The per-tick wait for one input (FixtureCommand, HandWrench): in lockstep
+  // lockstep_timeout_s, or lockstep_gone_wait_s once its peer is gone; in real time
+  // command_wait_fraction of the period either way.
+  ResponderPresenceParams input_presence() const;
   RealtimeOptions realtime() const;
+
+  // What the start needs beyond the keys' own bounds, checked before it starts (run_service
+  // calls this for `--check-config` and for the real start alike, service.hpp): the rules
+  // Driver::configure and SimPlant::configure apply (the simulation at the driver's period),
+  // and the robot model loaded and checked as they load it (urdf_chain.hpp, robot_model.hpp).
+  // Each issue on its full key, e.g. robot_driver.model.urdf.
+  std::vector<config::Issue> check_resources() const;
 };
 
 }  // namespace avf::robot

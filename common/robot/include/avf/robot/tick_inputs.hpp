@@ -7,7 +7,8 @@
 //   begin(tick, wrench_expected)    at the start of the wait
 //   wait(...)                       reads the two mailboxes, sleeps on the one still
 //                                   missing (the command first), until complete() or the
-//                                   deadline; or offer_command()/offer_wrench() by hand
+//                                   deadline (one, or one per input: ResponderPresence);
+//                                   or offer_command()/offer_wrench() by hand
 //   missed_inputs()                 the kMissed* bits, published with the next state
 //   wait_tick_zero(...)             the handshake on tick 0 before the clock starts
 //
@@ -69,16 +70,31 @@ class TickInputs {
   template <class Wrench>
   void wait(const Mailbox<FixtureCommandSample>& commands, FixtureCommandSample& command,
             const Mailbox<Wrench>& wrenches, Wrench& wrench, std::int64_t deadline_ns) {
+    wait(commands, command, wrenches, wrench, deadline_ns, deadline_ns);
+  }
+
+  // The same with a deadline per input (ResponderPresence: a peer known to be gone is
+  // waited for briefly, the other one fully): returns once complete(), or once the
+  // deadline of every input still missing has passed. With equal deadlines it is the
+  // wait above. It sleeps on the command while the command is missing and its deadline
+  // ahead, else on the wrench.
+  template <class Wrench>
+  void wait(const Mailbox<FixtureCommandSample>& commands, FixtureCommandSample& command,
+            const Mailbox<Wrench>& wrenches, Wrench& wrench, std::int64_t command_deadline_ns,
+            std::int64_t wrench_deadline_ns) {
     for (;;) {
       // Events first: a put() after the reads below wakes the sleep.
       const std::uint32_t ce = commands.events(), we = wrenches.events();
       if (!have_command_ && commands.read(command)) offer_command(command.seq);
       if (!have_wrench_ && wrenches.read(wrench)) offer_wrench(wrench.seq);
-      if (complete() || monotonic_ns() >= deadline_ns) return;
-      if (next() == Next::kCommand) {
-        commands.wait_change(ce, deadline_ns);
+      const std::int64_t now = monotonic_ns();
+      const bool wait_command = !have_command_ && now < command_deadline_ns;
+      const bool wait_wrench = wrench_missed() && now < wrench_deadline_ns;
+      if (!wait_command && !wait_wrench) return;
+      if (wait_command) {
+        commands.wait_change(ce, command_deadline_ns);
       } else {
-        wrenches.wait_change(we, deadline_ns);
+        wrenches.wait_change(we, wrench_deadline_ns);
       }
     }
   }
