@@ -61,6 +61,8 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
   vf.configure(live.in_force());  // bounds checked with the file or on resume
   // false while the set in force exceeds the robot's budget: no force is rendered.
   std::atomic<bool> within_budget{true};
+  // DEGRADED until robot-driver's budget is known: live requests are refused meanwhile.
+  std::atomic<bool> have_budget{false};
 
   Mailbox<dds::RobotStateSample> robot_states;
   fixture::PathHandoff paths;
@@ -194,6 +196,7 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
     std::lock_guard lock(params_mutex);
     const auto o = live.set_budget(dds::budget_from_msg(m));
     within_budget.store(live.renders());
+    have_budget.store(live.has_budget());
     const std::string text = dds::outcome_text(o.message, o.issues);
     if (o.ok) ctx.log().info("force budget: |f_ve| <= {} N, k <= {:.0f} N/m, d <= {:.0f} N*s/m: {}", m.f_ve_limit(),
                              m.k_max(), m.d_max(), text);
@@ -249,13 +252,20 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
       },
       [&](const msg::SessionCommand&, const std::string& why) { ctx.diagnostic(msg::DIAG_WARN, "command_refused", why); });
 
-  ctx.ready(status);
-  while (ctx.wait_for_stop(std::chrono::milliseconds(200))) {
+  auto state_line = [&](msg::ProcessState& state) {
     std::lock_guard lock(status_mutex);
     const bool budget_ok = within_budget.load();
-    ctx.set_state(budget_ok ? msg::PROCESS_RUNNING : msg::PROCESS_DEGRADED,
-                  (budget_ok ? "" : "parameters exceed the force budget: no force; ") +
-                      std::string(fixture_on ? "" : "fixture off; ") + status);
+    state = budget_ok && have_budget.load() ? msg::PROCESS_RUNNING : msg::PROCESS_DEGRADED;
+    return std::string(!have_budget.load() ? "no force budget from robot-driver yet: live parameters refused; " : "") +
+           (budget_ok ? "" : "parameters exceed the force budget: no force; ") +
+           std::string(fixture_on ? "" : "fixture off; ") + status;
+  };
+  msg::ProcessState state{};
+  std::string line = state_line(state);
+  ctx.ready(line, state);
+  while (ctx.wait_for_stop(std::chrono::milliseconds(200))) {
+    line = state_line(state);
+    ctx.set_state(state, line);
   }
 }
 

@@ -72,7 +72,7 @@ expect 1 "revision 12 is not newer than revision 12 in force" "a revision from t
 # Item 4 and the restart: the controller resumes revision 12 from its state file.
 kill -TERM "$fc"; wait "$fc" 2>/dev/null
 start_fc
-vf status --expect fixture-controller --wait 20 > /dev/null || bad "fixture-controller did not come back"
+vf status --expect fixture-controller --wait 20 > /dev/null || bad "fixture-controller did not come back RUNNING (with the budget)"
 grep -q "resumed revision 12" "$tmp/fc.log" && ok "the restarted controller resumed revision 12" || bad "no resume in the log"
 expect 0 "revision 13 applied" "after the restart the next revision applies" -- fixture set k_b=1200
 expect 0 "parameters reset to the configuration: revision 14 applied" "fixture reset puts the configured set back" -- \

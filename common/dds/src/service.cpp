@@ -116,8 +116,8 @@ ServiceContext::~ServiceContext() {
   participant_.reset();
 }
 
-void ServiceContext::ready(const std::string& status) {
-  set_state(msg::PROCESS_RUNNING, status);
+void ServiceContext::ready(const std::string& status, msg::ProcessState state) {
+  set_state(state, status);
   sd_notify(0, "READY=1");
   publish_heartbeat();
   log_->info("ready: {}", status);

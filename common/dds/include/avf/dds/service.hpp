@@ -56,7 +56,7 @@ class ServiceContext {
   spdlog::logger& log() { return *log_; }
 
   // Call once the service is configured and active: state RUNNING, systemd READY=1.
-  void ready(const std::string& status = "running");
+  void ready(const std::string& status = "running", msg::ProcessState state = msg::PROCESS_RUNNING);
   // Thread-safe; shown in the heartbeat and by `vfctl status`.
   void set_state(msg::ProcessState state, const std::string& status);
 
