@@ -14,7 +14,7 @@ add_library(avf_supervisor_core STATIC
 target_include_directories(avf_supervisor_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/supervisor)
 target_link_libraries(avf_supervisor_core
   PUBLIC nlohmann_json::nlohmann_json spdlog::spdlog
-  PRIVATE avf_warnings)
+  PRIVATE avf_core avf_warnings)  # avf_core: escaped() for input quoted in a problem
 
 add_executable(avf-supervisor supervisor/main.cpp)
 target_link_libraries(avf-supervisor PRIVATE avf_supervisor_core avf_warnings)

@@ -24,8 +24,9 @@ packages=(
   procps psmisc
   # JSON checks in the wiring tests
   python3
-  # the fuzz targets (deploy/run-fuzz.sh): clang with libFuzzer and the sanitizer runtimes
-  clang libclang-rt-14-dev
+  # the fuzz targets (deploy/run-fuzz.sh): clang with libFuzzer and the sanitizer runtimes,
+  # llvm for llvm-symbolizer (a finding's stack with file and line; clang only recommends it)
+  clang libclang-rt-14-dev llvm
 )
 
 if [ "$(id -u)" -ne 0 ]; then

@@ -45,7 +45,8 @@ while [ $# -gt 0 ]; do
     *) echo "run-fuzz: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-case "$seconds" in ''|*[!0-9]*) echo "run-fuzz: --seconds takes a whole number, got '$seconds'" >&2; exit 2 ;; esac
+# 0 would be libFuzzer's "no time limit": a stage that never ends.
+case "$seconds" in ''|*[!0-9]*|0) echo "run-fuzz: --seconds takes a whole number of at least 1, got '$seconds'" >&2; exit 2 ;; esac
 
 # Per target: the longest input (-max_len, above the largest seed), the dictionary, and
 # extra flags. fuzz_urdf closes its stderr (urdfdom prints every parse error; the
@@ -70,10 +71,11 @@ if [ $do_build -eq 1 ]; then
   [ -n "${AVF_BUILD_LOCK:-}" ] && lock=(flock "$AVF_BUILD_LOCK")
   if [ ! -f "$build/CMakeCache.txt" ]; then
     # -O1 -g without NDEBUG: assertions stay on, stacks stay readable.
+    mkdir -p "$build"
     CC=clang CXX=clang++ "${lock[@]}" cmake -S "$root" -B "$build" -G Ninja -DAVF_FUZZ=ON \
       -DAVF_BUILD_TESTS=OFF -DAVF_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g" \
-      > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
+      > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
   fi
   echo "== building ${selected[*]} in $build"
   "${lock[@]}" cmake --build "$build" -j"$jobs" --target "${selected[@]}"

@@ -2,7 +2,8 @@
 # The whole test suite: installs the dependencies, builds with warnings as errors, runs
 # every test with ctest -j2, checks `cmake --install`, runs the unit tests again under
 # the address and undefined-behaviour sanitizers, and the tests of the code where threads
-# meet (the real-time hand-offs, the logger's queue and writer) under the thread sanitizer.
+# meet (the real-time hand-offs, the logger's queue and writer) under the thread sanitizer,
+# and the libFuzzer targets for 20 s each (deploy/run-fuzz.sh).
 #
 # usage: deploy/run-tests.sh [--no-sanitize]
 set -euo pipefail
@@ -16,7 +17,8 @@ build=$root/build-ci
 command -v fastdds > /dev/null && fastdds shm clean > /dev/null 2>&1 || true
 
 echo "== ctest -j2"
-(cd "$build" && ctest -j2 --output-on-failure --timeout 300)
+# The soak's short form (label soak) is run by hand for now: docs/reliability.md, Soak.
+(cd "$build" && ctest -j2 --output-on-failure --timeout 300 -LE soak)
 
 echo "== cmake --install into a scratch prefix"
 prefix=$(mktemp -d)
@@ -57,5 +59,11 @@ if [ $sanitize -eq 1 ]; then
     echo "-- $t (thread sanitizer)"
     (cd "$tsan" && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" "./bin/$t" --gtest_brief=1)
   done
+
+  echo "== fuzz targets under address + undefined-behaviour sanitizers (build-fuzz/): every saved finding once, then 20 s each"
+  # The saved findings (tests/fuzz/crashes/) first: a regression fails in seconds, before
+  # the runs. Either exits 1 on a finding, and `set -e` ends the test command with it.
+  "$root/deploy/run-fuzz.sh" --reproduce --jobs "$(nproc)"
+  "$root/deploy/run-fuzz.sh" --no-build --seconds 20 --fresh
 fi
 echo "run-tests: all passed"

@@ -14,7 +14,12 @@
          that process does not answer the port health check in time (a loaded
          machine), and a process restarted while others ran then heard nobody, or no
          reliable topic (seen in the test sim_lab_logger_kill before this change).
-         Data sharing, used by the 1 kHz control topics, does not depend on it. -->
+         No data sharing either (every profile below sets it OFF): its notification
+         segments hold an interprocess mutex each reader locks; a reader killed while
+         it held one made robot-driver's next write wait for it and end in an uncaught
+         "Interprocess mutex timeout" (std::terminate), so killing any process that
+         reads RobotState could take the robot's driver down with it (seen in CI,
+         path_server_wiring, after a SIGKILLed peer). docs/topics.md, Transport. -->
     <transport_descriptors>
       <transport_descriptor>
         <transport_id>avf_udp</transport_id>
@@ -44,7 +49,7 @@
 
     <!-- control: RobotState, FixtureCommand, HandWrench at 1 kHz. Only the newest
          sample matters; a lost one is replaced a millisecond later, so no
-         retransmission. Same-host traffic goes over data sharing / shared memory. -->
+         retransmission. Over UDP like every topic (no data sharing: see above). -->
     <data_writer profile_name="control">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -52,7 +57,7 @@
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
-        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_writer>
@@ -62,7 +67,7 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
-        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
     </data_reader>

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <system_error>
 
+#include "avf/core/escape.hpp"
+
 namespace avf::supervisor {
 
 namespace {
@@ -63,7 +65,9 @@ void check_known_keys(const json& object, const std::set<std::string_view>& know
     if (known.count(key) == 0) {
       std::string list;
       for (const auto& k : known) list += (list.empty() ? "" : ", ") + std::string(k);
-      problems.add(path.empty() ? key : path + "." + key, "unknown key (known keys: " + list + ")");
+      // The key is the file's, any bytes: escaped (found by fuzz_launch_file, strict messages).
+      const std::string shown = escaped(key, 64);
+      problems.add(path.empty() ? shown : path + "." + shown, "unknown key (known keys: " + list + ")");
     }
   }
 }
@@ -248,7 +252,8 @@ std::pair<LaunchSpec, std::vector<std::string>> parse_all(std::string_view text,
         message.rfind("[json.exception", 0) == 0 && tag_end != std::string::npos) {
       message = message.substr(tag_end + 2);
     }
-    problems.add("", "malformed JSON: " + message);
+    // It quotes the last bytes read as they are, which may be binary: escaped.
+    problems.add("", "malformed JSON: " + escaped(message, 240));
     return {std::move(spec), problems.take()};
   }
 

@@ -9,6 +9,7 @@
 #include <deque>
 #include <optional>
 
+#include "avf/core/resource_check.hpp"
 #include "avf/dds/log_reader.hpp"
 #include "avf/dds/msg_rows.hpp"
 #include "avf/dds/command_responder.hpp"
@@ -64,6 +65,17 @@ struct Params {
       s.require(batch_rows <= queue_capacity, "batch_rows", "must not exceed queue_capacity (" +
                                                                std::to_string(queue_capacity) + ")");
     });
+  }
+
+  // The session directory must be writable (created if missing). The task files are
+  // not checked here: the logger records without them, and reads them again at each
+  // trial's metrics (a file fixed later is used then).
+  std::vector<config::Issue> check_resources() const {
+    std::vector<config::Issue> issues;
+    if (const auto problem = config::writable_directory_problem(database_dir)) {
+      issues.push_back({"logger.database_dir", "session directory: " + *problem});
+    }
+    return issues;
   }
 
   logger::LoggerOptions options(ServiceContext& ctx) const {

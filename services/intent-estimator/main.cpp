@@ -5,6 +5,7 @@
 // stream by avf::emg::CalibrationSession, persisted to the configured file and published
 // latched, so a restarted estimator resumes with it. Until a calibration exists the
 // clutch stays closed. The messages are converted by avf/dds/emg_msg.hpp.
+#include "avf/core/resource_check.hpp"
 #include "avf/dds/command_responder.hpp"
 #include "avf/dds/emg_msg.hpp"
 #include "avf/dds/service.hpp"
@@ -20,6 +21,15 @@ struct Params {
   emg::EmgPipelineParams pipeline;
   void declare(config::Section& top) {
     top.section("intent", "intent-estimator", [this](config::Section& s) { pipeline.declare(s); });
+  }
+  // The calibration file is written after each calibration: its directory must be
+  // writable. A damaged saved calibration is not a configuration error: the start
+  // reports it and the clutch stays off until the next calibration.
+  std::vector<config::Issue> check_resources() const {
+    const auto& file = pipeline.calibration.file;
+    if (file.empty()) return {};
+    if (const auto problem = config::writable_file_problem(file)) return {{"intent.calibration.file", *problem}};
+    return {};
   }
 };
 

@@ -20,6 +20,11 @@ struct Params {
   void declare(config::Section& top) {
     top.section("myo_bridge", "myo-bridge", [this](config::Section& s) { bridge.declare(s); });
   }
+  std::vector<config::Issue> check_resources() const {
+    auto issues = bridge.check_resources();
+    for (auto& i : issues) i.key = "myo_bridge." + i.key;
+    return issues;
+  }
 };
 
 void run(ServiceContext& ctx, Params& p) {

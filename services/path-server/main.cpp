@@ -3,11 +3,13 @@
 // (common/path): recording runs in the robot-state listener, fitting and file I/O in the
 // command listener (never in a control loop: no 1 kHz loop lives here). The messages
 // are converted by avf/dds/path_msg.hpp.
+#include "avf/core/resource_check.hpp"
 #include "avf/dds/path_msg.hpp"
 #include "avf/dds/command_responder.hpp"
 #include "avf/dds/service.hpp"
 #include "avf/dds/session_msg.hpp"
 #include "avf/path/path_server_core.hpp"
+#include "avf/path/tasks.hpp"
 
 namespace avf {
 namespace {
@@ -46,6 +48,23 @@ struct Params {
                  "more lost robot states than this fraction refuse the recording");
       });
     });
+  }
+
+  // What the start needs of the files named (the same check for --check-config): a
+  // library directory it can write (created if missing) and a default task that loads.
+  std::vector<config::Issue> check_resources() const {
+    std::vector<config::Issue> issues;
+    if (const auto problem = config::writable_directory_problem(library_dir)) {
+      issues.push_back({"path_server.library_dir", "path library: " + *problem});
+    }
+    if (!default_task.empty()) {
+      try {
+        (void)path::load_task(default_task);
+      } catch (const std::exception& e) {
+        issues.push_back({"path_server.default_task", e.what()});
+      }
+    }
+    return issues;
   }
 
   path::PathServerOptions options() const {

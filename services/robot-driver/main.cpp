@@ -20,10 +20,12 @@
 #include <string>
 #include <thread>
 
+#include "avf/core/escape.hpp"
 #include "avf/core/mailbox.hpp"
 #include "avf/dds/command_responder.hpp"
 #include "avf/dds/service.hpp"
 #include "avf/dds/types.hpp"
+#include "avf/robot/input_drop.hpp"
 #include "avf/robot/mode_signal.hpp"
 #include "avf/robot/service_params.hpp"
 #include "avf/dds/driver_heartbeat.hpp"
@@ -31,6 +33,33 @@
 
 namespace avf {
 namespace {
+
+// COMMAND_SIM_DROP_INPUT: a refusal with its reason, or nullopt (accepted; the reply comes
+// when the window has ended, with the ticks and the count).
+std::optional<dds::CommandResponder::Answer> drop_input_answer(const msg::SessionCommand& c,
+                                                               const robot::DriverServiceParams& p, bool simulation,
+                                                               robot::InputDrop& drop) {
+  using Answer = dds::CommandResponder::Answer;
+  if (!simulation || !p.fault_injection) {
+    return Answer{false, "sim-drop-input: fault injection is off; it needs the sim backend and "
+                         "robot_driver.sim.fault_injection true in robot-driver's configuration"};
+  }
+  robot::DriverInput input{};
+  if (!robot::parse_driver_input(c.text(), input)) {
+    return Answer{false, "sim-drop-input: text must name an input: fixture_command, hand_wrench or pedal (got \"" +
+                             escaped(c.text(), 40) + "\")"};
+  }
+  const double ticks = std::isfinite(c.value()) ? std::round(c.value() / p.driver.period_s) : 0.0;
+  if (!(ticks >= 1.0 && c.value() <= 10.0)) {
+    return Answer{false, "sim-drop-input: value must be the seconds to drop, at least one period (" +
+                             std::to_string(p.driver.period_s) + " s) and at most 10 s; got " +
+                             std::to_string(c.value())};
+  }
+  if (!drop.request(c.command_id(), input, static_cast<std::uint64_t>(ticks))) {
+    return Answer{false, "sim-drop-input: a window of discarded samples is still running; wait for its reply"};
+  }
+  return std::nullopt;
+}
 
 void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
   robot::SimPlant plant;
@@ -73,19 +102,23 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
   pedal_gate.configure(p.pedal_gate());
   robot::SimResetRequest reset;
   robot::ModeSignal mode_signal;
+  robot::InputDrop drop;  // robot_driver.sim.fault_injection: COMMAND_SIM_DROP_INPUT
 
   // Every DDS entity and the service thread before the real-time switch below.
   dds::Writer<msg::RobotState> state_writer(ctx.participant());
   dds::Reader<msg::FixtureCommand> cmd_reader(ctx.participant(), [&](const msg::FixtureCommand& c, const auto&) {
+    if (drop.discard(robot::DriverInput::kFixtureCommand, c.seq())) return;
     if (c.seq() < current_tick.load(std::memory_order_acquire)) heartbeat.late_commands->fetch_add(1);
     commands.put(to_sample(c));
   });
   dds::Reader<msg::HandWrench> wrench_reader(ctx.participant(), [&](const msg::HandWrench& w, const auto&) {
+    if (drop.discard(robot::DriverInput::kHandWrench, w.seq())) return;
     if (w.seq() < current_tick.load(std::memory_order_acquire)) heartbeat.late_hand_wrenches->fetch_add(1);
     const robot::HandWrenchSample s = to_sample(w);
     if (hand.accept(s)) wrenches.put(s); else heartbeat.rejected_hand_wrenches->fetch_add(1);
   });
   dds::Reader<msg::Pedal> pedal_reader(ctx.participant(), [&](const msg::Pedal& m, const auto&) {
+    if (drop.discard(robot::DriverInput::kPedal, current_tick.load(std::memory_order_acquire))) return;
     pedal.put(to_sample(m, monotonic_ns()));
   });
   dds::Writer<msg::ForceBudget> budget_writer(ctx.participant());
@@ -96,8 +129,9 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
                  budget.d_max, 1e3 * budget.period_s);
   // The reset is carried out by the control loop; the service thread answers it.
   dds::CommandResponder command_responder(
-      ctx.participant(), "robot-driver", {msg::COMMAND_SIM_RESET_ROBOT},
+      ctx.participant(), "robot-driver", {msg::COMMAND_SIM_RESET_ROBOT, msg::COMMAND_SIM_DROP_INPUT},
       [&](const msg::SessionCommand& c) -> std::optional<dds::CommandResponder::Answer> {
+        if (c.kind() == msg::COMMAND_SIM_DROP_INPUT) return drop_input_answer(c, p, simulation, drop);
         if (!simulation) return dds::CommandResponder::Answer{false, "sim-reset-robot: only the sim backend resets"};
         reset.request(c.command_id());
         return std::nullopt;
@@ -113,6 +147,13 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
     while (!stop.stop_requested() && !ctx.stop_requested()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
       if (robot::DriverMode m{}; mode_signal.changed(m)) heartbeat.set_mode(m);
+      if (robot::InputDrop::Done d; drop.take_done(d)) {
+        const std::string text = "fault injection: discarded " + std::to_string(d.discarded) + " " +
+                                 robot::to_string(d.input) + " samples of ticks " + std::to_string(d.from_tick) +
+                                 ".." + std::to_string(d.until_tick - 1);
+        ctx.log().warn("{}", text);
+        command_responder.reply(d.command_id, true, text);
+      }
       std::uint64_t id = 0;
       robot::SimResetRequest::Outcome o{};
       if (!reset.take_outcome(id, o)) continue;
@@ -170,6 +211,7 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
   for (; !ctx.stop_requested() && (stop_after == 0 || seq < stop_after); ++seq) {
     const std::int64_t tick_start = lockstep ? loop.mark_tick() : loop.wait_next();
     ctx.alive();
+    drop.begin_tick(seq);  // a requested window of discarded input samples starts or ends here
     if (seq > 0 || !sensed_first) driver.sense(seq);
     fill_state(driver.snapshot(), state);
     state.missed_inputs(missed_inputs);

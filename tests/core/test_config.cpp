@@ -161,6 +161,36 @@ TEST(Config, NumberBeyondADoubleIsAConfigErrorWithItsLine) {
   std::filesystem::remove(file);
 }
 
+// Found by fuzz_config with AVF_FUZZ_STRICT_MESSAGES=1: nlohmann's parse error quotes the
+// last bytes it read, raw (here a stray 0xEF), and an undeclared key was echoed as it
+// was (here a control character); a message never carries raw input bytes.
+TEST(Config, MessagesCarryNoRawBytes) {
+  const auto printable = [](const std::string& text) {
+    for (unsigned char c : text) {
+      if (c != '\n' && (c < 0x20 || c >= 0x7f)) return false;
+    }
+    return true;
+  };
+  const auto file = std::filesystem::temp_directory_path() / "avf_test_raw_bytes.json";
+  {
+    std::ofstream out(file, std::ios::binary);
+    out << "\xef\x01{}";
+  }
+  try {
+    read_json_file(file);
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_TRUE(printable(e.what())) << e.what();
+    EXPECT_NE(std::string(e.what()).find("\\xef"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(file);
+  Sample s;
+  const auto issues = bind_issues("{\"ctrl\": {\"\\u0001gain\": 1}}", s);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_TRUE(printable(issues[0].key)) << issues[0].key;
+  EXPECT_EQ(issues[0].key, "ctrl.\\x01gain");
+}
+
 TEST(Config, MissingFile) {
   EXPECT_THROW(read_json_file("/nonexistent/avf.json"), ConfigError);
 }

@@ -144,12 +144,86 @@ TEST(Json, NoSilentGuesses) {
             "revision: value 4294967296 is above the largest 4294967295");
   EXPECT_EQ(error(R"({"k_bb": 1})", msg::FixtureParameters{}),
             "unknown field 'k_bb' (the type's fields: vfctl echo shows them)");
-  EXPECT_EQ(error(R"({"kind": 99})", msg::SessionCommand{}), "kind: value 99 is not one of the 14 values (0..13)");
+  EXPECT_EQ(error(R"({"kind": 99})", msg::SessionCommand{}), "kind: value 99 is not one of the 15 values (0..14)");
   EXPECT_EQ(error(R"({"task": 1.5})", msg::SessionCommand{}), "task: expected an integer, got number 1.5");
   EXPECT_EQ(error(R"({"pressed": "yes"})", msg::Pedal{}), "pressed: expected true or false, got string");
   EXPECT_EQ(error(R"({"counters": [{"nme": "x"}]})", msg::Heartbeat{}),
             "counters[0]: unknown field 'counters[0].nme' (the type's fields: vfctl echo shows them)");
   EXPECT_EQ(error(R"({"revision": 7, "k_b": 1200.5, "shape": 2})", msg::FixtureParameters{}), "");
+}
+
+// Found by fuzz_topic_json (docs/reliability.md, Fuzzing, finding 4): a NUL in a string
+// was accepted; Fast CDR writes a string up to its first NUL, so `vfctl pub` sent "a" for
+// "a\u0000b" without a word (and fixed_string's assignment cut it there too). Refused,
+// naming the field.
+TEST(Json, AStringHoldingANulIsRefusedNamingTheField) {
+  auto error = [](const std::string& text, auto sample) -> std::string {
+    try {
+      from_json(nlohmann::json::parse(text), sample);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(error(R"({"text": "a\u0000b"})", msg::SessionCommand{}),
+            "text: the string holds a NUL character (\\u0000) at offset 1: a DDS string ends at its first "
+            "NUL, the reader would get only the 1 characters before it");
+  EXPECT_NE(error(R"({"name": "robot\u0000driver"})", msg::Heartbeat{}).find("name: the string holds a NUL"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"counters": [{"name": "\u0000"}]})", msg::Heartbeat{}).find("counters[0].name: the string holds a NUL"),
+            std::string::npos);
+  EXPECT_EQ(error(R"({"text": "a b"})", msg::SessionCommand{}), "");
+}
+
+// Found by fuzz_topic_json with AVF_FUZZ_STRICT_MESSAGES=1: an unknown key was quoted raw.
+TEST(Json, AnUnknownKeyIsQuotedEscaped) {
+  msg::Pedal pedal;
+  try {
+    from_json(nlohmann::json::parse("{\"k\x7f\xc3\xa9\": 1}"), pedal);
+    FAIL() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "unknown field 'k\\x7f\\xc3\\xa9' (the type's fields: vfctl echo shows them)");
+  }
+}
+
+// Found by fuzz_topic_json (finding 5): a sequence longer than its IDL bound was accepted
+// (the check compared with std::vector::max_size()) and `vfctl pub` failed in the writer
+// ("write failed"). The bound is the IDL's, read from the generated TypeObject.
+TEST(Json, ASequenceLongerThanItsIdlBoundIsRefusedNamingTheFieldAndTheBound) {
+  auto error = [](const nlohmann::json& j, auto sample) -> std::string {
+    try {
+      from_json(j, sample);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  auto samples = [](std::size_t n) {
+    return nlohmann::json{{"samples", std::vector<nlohmann::json>(n, nlohmann::json::object())}};
+  };
+  EXPECT_EQ(error(samples(33), msg::EmgFrame{}),
+            "samples: 33 elements, more than the 32 the IDL allows (sequence<..., 32>)");
+  EXPECT_EQ(error(samples(32), msg::EmgFrame{}), "");
+  nlohmann::json counters = {{"counters", std::vector<nlohmann::json>(25, nlohmann::json::object())}};
+  EXPECT_EQ(error(counters, msg::Heartbeat{}),
+            "counters: 25 elements, more than the 24 the IDL allows (sequence<..., 24>)");
+  // A bound above 255 (another kind of TypeIdentifier in the TypeObject).
+  EXPECT_EQ(error(nlohmann::json{{"knots", std::vector<double>(8193, 0.0)}}, msg::Path{}),
+            "knots: 8193 elements, more than the 8192 the IDL allows (sequence<..., 8192>)");
+  EXPECT_EQ(error(nlohmann::json{{"knots", std::vector<double>(8192, 0.0)}}, msg::Path{}), "");
+}
+
+// The bounds above are known only where the TypeObject of the topic's type is: every one.
+TEST(Json, EveryTopicTypeHasItsIdlDescription) {
+  for (const auto& topic : topics::kAll) {
+    const bool known = with_topic_type(topic.name, [&]<class T>() {
+      T sample;  // registers the TypeObjects of its IDL file
+      const auto* id = eprosima::fastrtps::types::TypeObjectFactory::get_instance()->get_type_identifier(
+          std::string(topic.type), true);
+      EXPECT_NE(json_detail::idl_struct(id), nullptr) << topic.name;
+    });
+    EXPECT_TRUE(known) << topic.name;
+  }
 }
 
 }  // namespace

@@ -245,6 +245,27 @@ TEST(LaunchFile, ANumberBeyondTheRangeOfADoubleIsMalformedJson) {
   EXPECT_TRUE(has_problem(result, {"malformed JSON", "number overflow"})) << joined(result.problems);
 }
 
+// Found by fuzz_launch_file with AVF_FUZZ_STRICT_MESSAGES=1: nlohmann's parse error quotes
+// the last bytes read, raw (here a stray 0xEF): a problem never carries raw input bytes.
+TEST(LaunchFile, AMalformedFileIsReportedInPrintableText) {
+  const auto result = parse_launch_text("\xef\x01{}", kContext);
+  ASSERT_EQ(result.problems.size(), 1u);
+  const std::string& p = result.problems[0];
+  EXPECT_NE(p.find("malformed JSON"), std::string::npos) << p;
+  for (unsigned char c : p) EXPECT_TRUE(c >= 0x20 && c < 0x7f) << "byte " << int(c) << " in " << p;
+}
+
+// Found by fuzz_launch_file with AVF_FUZZ_STRICT_MESSAGES=1: an unknown key was quoted as
+// the file has it (here a NUL and a U+00FF).
+TEST(LaunchFile, AnUnknownKeyIsQuotedEscaped) {
+  const auto result = parse_launch_text(
+      R"({"processes": [{"name": "a", "executable": "b", "re\u0000st\u00ff": 1}]})", kContext);
+  EXPECT_TRUE(has_problem(result, {"processes[0].re\\x00st\\xc3\\xbf: unknown key"})) << joined(result.problems);
+  for (const std::string& p : result.problems) {
+    for (unsigned char c : p) EXPECT_TRUE(c >= 0x20 && c < 0x7f) << "byte " << int(c) << " in " << p;
+  }
+}
+
 TEST(LoadLaunchFile, MissingExecutableNamesTheProcessAndWhereItLooked) {
   TempDir dir;
   const auto file = dir.path() / "launch.json";

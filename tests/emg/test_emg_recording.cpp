@@ -116,6 +116,15 @@ TEST(EmgRecording, ErrorsNameTheFilesLineAndNumbersAreDecimal) {
   EXPECT_NE(libemg_hex.find("line 3, column 'ch7': '0x7f' is not a decimal number"), std::string::npos) << libemg_hex;
   const std::string far = error_of(header + "1e300,0,1,2,3,4,5,6,7,8\n");
   EXPECT_NE(far.find("line 2, column 't'"), std::string::npos) << far;
+  // Found by fuzz_csv (docs/reliability.md, Fuzzing, finding 8): a seq beyond 2^64 was cast
+  // to uint64_t, undefined behaviour; bounded as t is.
+  const std::string big_seq = error_of(header + "0,1e300,1,2,3,4,5,6,7,8\n");
+  EXPECT_NE(big_seq.find("line 2, column 'seq': 1.0000000000000001e+300 is not an integer in [0, 9007199254740992]"),
+            std::string::npos)
+      << big_seq;
+  const std::string seq_2_64 = error_of(header + "0,18446744073709551616,1,2,3,4,5,6,7,8\n");
+  EXPECT_NE(seq_2_64.find("column 'seq': 1.8446744073709552e+19 is not an integer"), std::string::npos) << seq_2_64;
+  EXPECT_EQ(error_of(header + "0,9007199254740992,1,2,3,4,5,6,7,8\n"), "accepted");
   const std::string rate = error_of("# sample_rate_hz=0x10\n" + header + "0,0,1,2,3,4,5,6,7,8\n");
   EXPECT_NE(rate.find("line 1: sample_rate_hz '0x10' is not a positive decimal number"), std::string::npos) << rate;
   // Raw bytes never reach the message.

@@ -34,7 +34,7 @@ endfunction()
 # that need only them do not build the rest of avf_dds (participant, service runtime).
 add_library(avf_fuzz_msgs INTERFACE)
 target_include_directories(avf_fuzz_msgs INTERFACE ${PROJECT_SOURCE_DIR}/common/dds/include)
-target_link_libraries(avf_fuzz_msgs INTERFACE avf_msgs nlohmann_json::nlohmann_json)
+target_link_libraries(avf_fuzz_msgs INTERFACE avf_msgs avf_core nlohmann_json::nlohmann_json)
 
 avf_fuzz_target(fuzz_myo_link LIBS avf_emg)
 avf_fuzz_target(fuzz_config LIBS avf_dds avf_fixture avf_robot avf_sim avf_emg)
@@ -45,7 +45,7 @@ avf_fuzz_target(fuzz_urdf LIBS avf_robot)
 # The launch-file parser alone, not the whole supervisor library.
 avf_fuzz_target(fuzz_launch_file
   SOURCES ${PROJECT_SOURCE_DIR}/deploy/supervisor/launch_file.cpp
-  LIBS nlohmann_json::nlohmann_json)
+  LIBS avf_core nlohmann_json::nlohmann_json)
 target_include_directories(fuzz_launch_file PRIVATE ${PROJECT_SOURCE_DIR}/deploy/supervisor)
 avf_fuzz_target(fuzz_topic_json LIBS avf_fuzz_msgs)
 

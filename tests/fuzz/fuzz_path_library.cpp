@@ -9,7 +9,8 @@
 // Properties (library.hpp): opening never throws for damaged files (they go to
 // broken()); every listed path loads; the active id is empty or listed; selecting the
 // active path again persists and the version read back by a new Library is the next one
-// ("increases on every selection, survives restarts").
+// ("increases on every selection, survives restarts"), or, at Library::kMaxVersion, is
+// refused and changes nothing.
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -37,7 +38,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   const auto active = lib.active();
   AVF_FUZZ_CHECK(active.id.empty() || lib.contains(active.id), "the active id is not in the library");
-  if (!active.id.empty()) {
+  if (!active.id.empty() && active.version == avf::path::Library::kMaxVersion) {
+    // The last version: a selection is refused (never wraps), and changes nothing.
+    bool refused = false;
+    try {
+      lib.select(active.id);
+    } catch (const avf::path::PathError& e) {
+      avf::fuzz::check_message(e.what());
+      refused = true;
+    }
+    AVF_FUZZ_CHECK(refused, "a selection past Library::kMaxVersion was not refused");
+    AVF_FUZZ_CHECK(lib.active().version == active.version, "a refused selection changed the version");
+  } else if (!active.id.empty()) {
     const auto next = lib.select(active.id);
     AVF_FUZZ_CHECK(next.version > active.version,
                    "selecting again gave version " + std::to_string(next.version) + " after " +

@@ -179,5 +179,50 @@ TEST_F(LibraryTest, CrashDuringAWriteLeavesEveryEarlierPathIntact) {
   }
 }
 
+// Found by fuzz_path_library (docs/reliability.md, Fuzzing, findings 6 and 7): the
+// version of active.json was read with get<uint32_t>(): 1.2e20 was undefined behaviour,
+// -1 became 4294967295 and 4294967295 wrapped to 0 on the next selection (the version
+// must increase on every selection). A version that is not an integer in
+// [0, 2^32 - 2] (Library::kMaxVersion) is refused as a broken file: no active path, version 0.
+TEST_F(LibraryTest, AnActiveVersionThatIsNotAnIntegerInRangeIsRefused) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"1.2e20", "1.2e+20"}, {"4294967295", "4294967295"}, {"-1", "-1"}, {"2.5", "2.5"}, {"\"7\"", "\"7\""},
+      {"1e400", ""}};  // not JSON at all: the parser's error
+  for (const auto& [version, shown] : cases) {
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    std::ofstream(dir_ / "active.json") << R"({"id": "", "version": )" << version << "}\n";
+    Library lib(dir_);
+    ASSERT_EQ(lib.broken().size(), 1u) << version;
+    EXPECT_NE(lib.broken()[0].find("active.json"), std::string::npos) << lib.broken()[0];
+    if (!shown.empty()) {
+      EXPECT_NE(lib.broken()[0].find("version " + shown + " is not an integer in [0, 4294967294]"),
+                std::string::npos)
+          << lib.broken()[0];
+    }
+    EXPECT_EQ(lib.active().version, 0u) << version;
+    EXPECT_EQ(lib.select("").version, 1u) << version;
+  }
+}
+
+TEST_F(LibraryTest, TheLargestVersionIsKeptAndASelectionBeyondItRefused) {
+  fs::create_directories(dir_);
+  std::ofstream(dir_ / "active.json") << R"({"id": "", "version": 4294967294})" << "\n";
+  Library lib(dir_);
+  EXPECT_TRUE(lib.broken().empty());
+  EXPECT_EQ(lib.active().version, 4294967294u);
+  EXPECT_PATH_ERROR(lib.select(""), "version 4294967294 is the largest");
+  EXPECT_EQ(lib.active().version, 4294967294u);  // kept, and on disk
+  EXPECT_EQ(Library(dir_).active().version, 4294967294u);
+}
+
+// A number beyond a double (1e400) makes nlohmann's parser throw out_of_range, not
+// parse_error: it escaped parse_path_json (vfctl path import, a task file) as an
+// exception of another type than PathError.
+TEST(PathJson, ANumberBeyondADoubleIsAPathError) {
+  EXPECT_PATH_ERROR(parse_path_json(R"({"length": 1e400})", "big.path.json"), "big.path.json: not a JSON path file");
+  EXPECT_PATH_ERROR(parse_path_json(R"({"length": 1e400})", "big.path.json"), "1e400");
+}
+
 }  // namespace
 }  // namespace avf::path

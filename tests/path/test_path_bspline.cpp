@@ -82,6 +82,21 @@ TEST(PathArcLength, AgreesWithIndependentPolylineIntegration) {
   }
 }
 
+// Found by fuzz_path_library (tests/fuzz): a path file whose spline has a control point
+// at 5e306 (finite) has a speed that overflows to infinity; the adaptive arc-length
+// integral could then never meet its tolerance and split 40 levels deep (2^40
+// evaluations): path-server hung opening its library. Refused at once instead.
+TEST(PathArcLength, ASpeedThatOverflowsIsRefusedPromptly) {
+  Path::Spline sp;
+  sp.knots = {0, 0, 0, 0, 1, 1, 1, 1};
+  sp.control_positions = {V(0, 0, 0), V(0.01, 0, 0), V(0.02, 0, 5e306), V(0.03, 0, 0)};
+  sp.control_axes.assign(4, V(0, 0, 1));
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_THROW(Path::from_spline(sp, 0.03, false, 1e-3), PathError);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(seconds, 5.0);
+}
+
 // ---- other builders --------------------------------------------------------------------
 
 TEST(PathFromSpline, RebuildsTheTableAtAnotherStep) {

@@ -15,7 +15,8 @@ add_executable(avf_robot_tests
   test_hand_wrench_hold.cpp
   test_sim_reset_request.cpp
   test_mode_signal.cpp
-  test_force_budget.cpp)
+  test_force_budget.cpp
+  test_input_drop.cpp)
 target_link_libraries(avf_robot_tests PRIVATE avf_robot GTest::gtest_main avf_warnings)
 target_compile_definitions(avf_robot_tests PRIVATE
   AVF_ROBOT_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"

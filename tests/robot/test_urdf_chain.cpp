@@ -304,4 +304,36 @@ TEST(UrdfPhysicalChecks, TheChainIsTheOneNamed) {
   EXPECT_TRUE(names(refusal("good_rp.urdf", "tcp", "link1"), {"'link1'", "not below", "'tcp'"}));
 }
 
+// Found by fuzz_urdf (docs/reliability.md, Fuzzing, finding 3): urdfdom accepts a joint
+// whose child is its own parent, or any loop of links below the root; the walk from the
+// tip up to the base never ended (robot-driver hung at start). Refused, naming the link.
+TEST(UrdfChain, ALoopOfJointsIsRefusedNamingTheLink) {
+  const std::string limit = R"(<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/>)";
+  const std::string mass = R"(<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>)";
+  // On the walk up from the tip: tcp -> a -> a -> ...
+  const std::string self_loop = R"(<robot name="loop"><link name="base_link"/><link name="a"/><link name="b"/>
+    <link name="tcp"/>
+    <joint name="j0" type="revolute"><parent link="base_link"/><child link="b"/>)" + limit + R"(</joint>
+    <joint name="self" type="revolute"><parent link="a"/><child link="a"/>)" + limit + R"(</joint>
+    <joint name="to_tcp" type="fixed"><parent link="a"/><child link="tcp"/></joint></robot>)";
+  try {
+    urdf_chain_from_string(self_loop, "base_link", "tcp");
+    FAIL() << "accepted";
+  } catch (const avf::robot::UrdfError& e) {
+    EXPECT_TRUE(names(e.what(), {"link 'a'", "twice", "loop"}));
+  }
+  // On a fixed branch the chain carries: link1 -> c -> c -> ... (the tip walk is sound).
+  const std::string branch_loop = R"(<robot name="branch"><link name="base_link"/><link name="link1">)" + mass +
+                                  R"(</link><link name="c"/>
+    <joint name="j1" type="revolute"><parent link="base_link"/><child link="link1"/>)" + limit + R"(</joint>
+    <joint name="a_to_c" type="fixed"><parent link="link1"/><child link="c"/></joint>
+    <joint name="c_to_c" type="fixed"><parent link="c"/><child link="c"/></joint></robot>)";
+  try {
+    urdf_chain_from_string(branch_loop, "base_link", "link1");
+    FAIL() << "accepted";
+  } catch (const avf::robot::UrdfError& e) {
+    EXPECT_TRUE(names(e.what(), {"link 'c'", "twice", "loop"}));
+  }
+}
+
 }  // namespace

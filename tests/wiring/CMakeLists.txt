@@ -95,6 +95,14 @@ add_test(NAME config_check_robot_driver
 set_tests_properties(config_check_robot_driver PROPERTIES LABELS wiring TIMEOUT 180
   ENVIRONMENT "AVF_DOMAIN_ID=161;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
 
+# The same for every other service: the directories and files their configurations name
+# (path library, default task, session directory, task files, EMG replay, calibration and
+# parameter state files).
+add_test(NAME config_check_services
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/config_check_services_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(config_check_services PROPERTIES LABELS wiring TIMEOUT 300)
+
 # path-server with real processes: a demonstration recorded in simulation, restart
 # republishing the same active path, a late fixture-controller receiving it.
 add_test(NAME path_server_wiring

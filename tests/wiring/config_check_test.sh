@@ -86,6 +86,16 @@ expect_refused qos_absent "$tmp/qos_absent.json" "dds.profiles_file: $tmp/absent
 config "$tmp/qos_env.json" "$urdf" ""
 FASTDDS_DEFAULT_PROFILES_FILE=$tmp/qos_missing.xml expect_refused qos_from_environment "$tmp/qos_env.json" \
   "dds.profiles_file: FASTDDS_DEFAULT_PROFILES_FILE=$tmp/qos_missing.xml: no <data_writer profile_name=\"latched\">"
+# Data sharing asked for (or left to Fast DDS's default, AUTO): refused, naming the profile.
+sed '0,/<data_sharing><kind>OFF<\/kind><\/data_sharing>/s//<data_sharing><kind>AUTOMATIC<\/kind><\/data_sharing>/' \
+  "$qos" > "$tmp/qos_sharing.xml"
+config "$tmp/qos_sharing.json" "$urdf" "$tmp/qos_sharing.xml"
+expect_refused qos_data_sharing "$tmp/qos_sharing.json" \
+  "dds.profiles_file: $tmp/qos_sharing.xml: <data_writer profile_name=\"control\"> must set <data_sharing><kind>OFF</kind></data_sharing>"
+sed '/<data_sharing>/d' "$qos" > "$tmp/qos_sharing_default.xml"
+config "$tmp/qos_sharing_default.json" "$urdf" "$tmp/qos_sharing_default.xml"
+expect_refused qos_data_sharing_default "$tmp/qos_sharing_default.json" \
+  "<data_writer profile_name=\"control\">, <data_reader profile_name=\"control\">" "must set <data_sharing><kind>OFF</kind>"
 env -u FASTDDS_DEFAULT_PROFILES_FILE -u FASTRTPS_DEFAULT_PROFILES_FILE bash -c '
   "$1" --check-config --config "$2" 2>&1; echo "rc $?"' _ "$bin" "$tmp/qos_env.json" > "$tmp/none.out"
 grep -q "^rc 2$" "$tmp/none.out" && grep -qF "dds.profiles_file: no QoS profiles" "$tmp/none.out" ||

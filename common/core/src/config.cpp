@@ -5,6 +5,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "avf/core/escape.hpp"
+
 namespace avf::config {
 
 namespace {
@@ -209,7 +211,9 @@ void Section::finish() {
   if (node_ == nullptr) return;
   for (const auto& [k, v] : node_->items()) {
     if (std::find(declared_.begin(), declared_.end(), k) == declared_.end()) {
-      state_.issues.push_back({full(k), "unknown key (misspelt? see docs/configuration.md)"});
+      // The key as the file has it may hold any byte: escaped.
+      state_.issues.push_back(
+          {full(escaped(k, 64)), "unknown key (misspelt? see docs/configuration.md)"});
     }
   }
 }
@@ -231,9 +235,10 @@ nlohmann::json read_json_file(const std::filesystem::path& file) {
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    // e.what() carries the byte position.
+    // e.what() carries the byte position, and quotes the last bytes read raw: escaped.
     const std::size_t pos = e.byte == 0 ? 0 : e.byte - 1;
-    throw ConfigError(file.string(), {{"", "malformed JSON at " + where(pos) + ": " + e.what()}});
+    throw ConfigError(file.string(),
+                      {{"", "malformed JSON at " + where(pos) + ": " + escaped(e.what(), 240)}});
   } catch (const nlohmann::json::out_of_range& e) {
     // A number beyond a double (1e400): nlohmann quotes the number but not its place,
     // so the place is where that text first occurs.
@@ -243,7 +248,8 @@ nlohmann::json read_json_file(const std::filesystem::path& file) {
                         ? text.find(what.substr(open + 1, close - open - 1))
                         : std::string::npos;
     const std::string place = at == std::string::npos ? std::string() : " at " + where(at);
-    throw ConfigError(file.string(), {{"", "number out of range" + place + ": " + what}});
+    throw ConfigError(file.string(),
+                      {{"", "number out of range" + place + ": " + escaped(what, 240)}});
   }
 }
 

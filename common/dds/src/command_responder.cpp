@@ -16,7 +16,7 @@ struct KindInfo {
 };
 
 // One row per CommandKind of idl/Session.idl.
-constexpr std::array<KindInfo, 14> kKinds{{
+constexpr std::array<KindInfo, 15> kKinds{{
     {msg::COMMAND_SESSION_START, "session-start", "experiment-logger"},
     {msg::COMMAND_SESSION_STOP, "session-stop", "experiment-logger"},
     {msg::COMMAND_TRIAL_START, "trial-start", "experiment-logger"},
@@ -31,6 +31,7 @@ constexpr std::array<KindInfo, 14> kKinds{{
     {msg::COMMAND_FIXTURE_ENABLE, "fixture-enable", "fixture-controller"},
     {msg::COMMAND_PARAMETERS_RESET, "parameters-reset", "fixture-controller"},
     {msg::COMMAND_SIM_RESET_ROBOT, "sim-reset-robot", "robot-driver"},
+    {msg::COMMAND_SIM_DROP_INPUT, "sim-drop-input", "robot-driver"},
 }};
 
 const KindInfo* info(msg::CommandKind k) {

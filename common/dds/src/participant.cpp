@@ -147,6 +147,29 @@ std::vector<ProfileProblem> check_profiles(const std::filesystem::path& file, co
     problems.push_back({false, named + ": no " + missing +
                                    " (every QoS class the topics use needs a data_writer and a data_reader profile)"});
   }
+  // Data sharing (Fast DDS's default, AUTO, when a profile says nothing) lets a killed
+  // reader take its writer down: the writer locks a mutex in the reader's notification
+  // segment on every write and ends in std::terminate when a dead reader held it
+  // (docs/topics.md, Transport). Robot-driver writes RobotState to every process.
+  std::string sharing;
+  for (std::string_view c : classes) {
+    eprosima::fastrtps::PublisherAttributes writer;
+    eprosima::fastrtps::SubscriberAttributes reader;
+    const std::string name(c);
+    if (xml::XMLProfileManager::fillPublisherAttributes(name, writer, false) == xml::XMLP_ret::XML_OK &&
+        writer.qos.data_sharing.kind() != fdds::OFF) {
+      sharing += std::string(sharing.empty() ? "" : ", ") + "<data_writer profile_name=\"" + name + "\">";
+    }
+    if (xml::XMLProfileManager::fillSubscriberAttributes(name, reader, false) == xml::XMLP_ret::XML_OK &&
+        reader.qos.data_sharing.kind() != fdds::OFF) {
+      sharing += std::string(sharing.empty() ? "" : ", ") + "<data_reader profile_name=\"" + name + "\">";
+    }
+  }
+  if (!sharing.empty()) {
+    problems.push_back({false, named + ": " + sharing +
+                                   " must set <data_sharing><kind>OFF</kind></data_sharing> (a killed reader could"
+                                   " end its writer, robot-driver included: docs/topics.md, Transport)"});
+  }
   fdds::DomainParticipantQos qos;
   if (fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(participant_profile, qos) !=
       ReturnCode_t::RETCODE_OK) {

@@ -61,6 +61,17 @@ void EmgBridgeParams::declare(config::Section& s) {
   s.require(clock == "wall" || source != "myo", "clock", "a real armband runs on the wall clock");
 }
 
+std::vector<config::Issue> EmgBridgeParams::check_resources() const {
+  if (source != "replay") return {};
+  try {
+    EmgBridge probe;  // a replay source only: no thread, no device
+    probe.configure(*this, {}, 0);
+  } catch (const std::exception& e) {
+    return {{"replay.file", e.what()}};
+  }
+  return {};
+}
+
 SyntheticParams EmgBridgeParams::synthetic() const {
   SyntheticParams sp;
   sp.rest_noise = rest_noise;

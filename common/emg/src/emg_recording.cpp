@@ -145,9 +145,15 @@ EmgRecording read_emg_csv(const std::filesystem::path& file, double libemg_rate_
     s.device_time_ns = static_cast<std::int64_t>(std::llround(row[t_col] * 1e9));
     if (seq_col >= 0) {
       const double q = row[static_cast<std::size_t>(seq_col)];
-      if (q < 0 || q != std::round(q)) {
-        throw CsvError(quoted_file(file) + ": line " + std::to_string(t.lines[i]) +
-                       ", column 'seq': not a non-negative integer");
+      // Bounded as t is: a double beyond 2^64 cast to uint64_t is undefined behaviour,
+      // and above 2^53 a double no longer holds every integer (the increase check would
+      // compare rounded indexes).
+      constexpr double kMaxSeq = 9007199254740992.0;  // 2^53
+      if (!(q >= 0 && q <= kMaxSeq && q == std::round(q))) {
+        char value[32];
+        std::snprintf(value, sizeof value, "%.17g", q);
+        throw CsvError(quoted_file(file) + ": line " + std::to_string(t.lines[i]) + ", column 'seq': " + value +
+                       " is not an integer in [0, 9007199254740992] (2^53)");
       }
       s.sample_index = static_cast<std::uint64_t>(q);
     } else {

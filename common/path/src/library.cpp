@@ -71,6 +71,9 @@ nlohmann::json parse_path_json(std::string_view text, const std::string& source)
   } catch (const nlohmann::json::parse_error& e) {
     // nlohmann quotes the last token it read, which may be binary: escaped.
     throw PathError(escaped(source, 240) + ": not a JSON path file: " + escaped(e.what(), 200));
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond a double (1e400) is this, not a parse_error.
+    throw PathError(escaped(source, 240) + ": not a JSON path file: " + escaped(e.what(), 200));
   }
 }
 
@@ -193,7 +196,15 @@ void Library::scan() {
     try {
       const auto j = config::read_json_file(active_file);
       active_.id = j.at("id").get<std::string>();
-      active_.version = j.at("version").get<std::uint32_t>();
+      // get<uint32_t>() would wrap -1 and make 1.2e20 undefined behaviour; the largest
+      // leaves room for the next selection (the version never wraps).
+      const auto& version = j.at("version");
+      if (!version.is_number_integer() || (version.is_number_unsigned() ? version.get<std::uint64_t>() > kMaxVersion
+                                                                        : version.get<std::int64_t>() < 0)) {
+        throw PathError("version " + escaped(version.dump(), 64) + " is not an integer in [0, " +
+                        std::to_string(kMaxVersion) + "]; the library starts with no active path, version 0");
+      }
+      active_.version = static_cast<std::uint32_t>(version.get<std::uint64_t>());
       if (!active_.id.empty() && !contains(active_.id)) {
         broken_.push_back("active.json names " + escaped(active_.id) + ", which is not in the library");
         active_.id.clear();
@@ -295,6 +306,11 @@ void Library::remove(const std::string& id) {
 
 Library::Active Library::select(const std::string& id) {
   if (!id.empty()) record(id);
+  if (active_.version >= kMaxVersion) {
+    throw PathError("the active version " + std::to_string(active_.version) + " is the largest (" +
+                    std::to_string(kMaxVersion) + "): the active path stays " + escaped(active_.id) +
+                    "; delete " + escaped((dir_ / "active.json").string(), 240) + " to count from 0 again");
+  }
   Active next{id, active_.version + 1};
   write_file_atomically(dir_ / "active.json",
                         nlohmann::json{{"id", next.id}, {"version", next.version}}.dump() + "\n");

@@ -195,11 +195,14 @@ double ArcLength::integrate(double a, double b) const {
       const double mid = 0.5 * (lo + hi);
       const double l = g(lo, mid);
       const double r = g(mid, hi);
-      if (depth == 0 || std::abs(l + r - whole) <= tol) return l + r;
+      // A speed that overflows (control points near the largest double) never meets the
+      // tolerance: infinity is returned at once, the caller refuses the curve.
+      if (depth == 0 || !std::isfinite(l + r) || std::abs(l + r - whole) <= tol) return l + r;
       return run(lo, mid, l, 0.5 * tol, depth - 1) + run(mid, hi, r, 0.5 * tol, depth - 1);
     }
   };
   const double whole = gauss(a, b);
+  if (!std::isfinite(whole)) return whole;
   return Adaptive{gauss}.run(a, b, whole, 1e-13 * std::abs(whole) + 1e-300, 40);
 }
 

@@ -49,7 +49,13 @@ void DriverServiceParams::declare(config::Section& top) {
                "a hand wrench with a larger or non-finite force is rejected");
     });
     driver.declare(s);
-    s.section("sim", "simulation backend", [this](config::Section& m) { sim.declare(m, false); });
+    s.section("sim", "simulation backend", [this](config::Section& m) {
+      sim.declare(m, false);
+      m.boolean("fault_injection", fault_injection,
+                "accept COMMAND_SIM_DROP_INPUT: the samples of one input (fixture_command, hand_wrench, "
+                "pedal) discarded for a window as if lost in transit, for the fault matrix "
+                "(docs/reliability.md); off: the command is refused. Only with the sim backend");
+    });
     s.section("realtime", "real-time set-up", [this](config::Section& r) {
       r.boolean("lock_memory", lock_memory, "mlockall at start");
       r.integer("fifo_priority", fifo_priority, {.min = 0, .max = 99}, "",
@@ -57,6 +63,9 @@ void DriverServiceParams::declare(config::Section& top) {
       r.integer("cpu", cpu, {.min = -1, .max = 1023}, "", "pin the control thread to a CPU (-1: no)");
     });
     s.require(clock != "lockstep" || backend == "sim", "clock", "lockstep needs the sim backend");
+    s.require(!fault_injection || backend == "sim", "sim.fault_injection",
+              "fault injection drops real inputs of a real robot: it is only for the sim backend (backend is \"" +
+                  backend + "\"); set it false");
     s.require(lockstep_gone_wait_s <= lockstep_timeout_s, "lockstep_gone_wait_s",
               (std::ostringstream() << lockstep_gone_wait_s << " s must not exceed lockstep_timeout_s ("
                                     << lockstep_timeout_s << " s)").str());

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <limits>
 #include <mutex>
+#include <set>
 #include <stdexcept>
 #include <string_view>
 
@@ -241,8 +242,20 @@ KDL::RigidBodyInertia link_inertia(const urdf::Link& link) {
 // (not `skip`, the next joint of the chain), in the link frame. A moving joint on such a
 // branch cannot be represented by a serial chain: rejected.
 // Checks each link and fixed joint it visits into `problems`.
+// `met`: every link visited so far. urdfdom accepts a joint whose child is its own parent
+// (or any loop of links) and keeps a link that is the child of two joints among the
+// children of both: a link met twice is refused, else the walk would never end.
+void meet(const urdf::Link& link, std::set<std::string>& met) {
+  if (!met.insert(link.name).second) {
+    throw UrdfError({{Subject::kDocument, "link " + quoted(link.name) +
+                                              " is met twice walking the URDF tree: its joints form a loop or "
+                                              "it is the child of two joints (a URDF must be a tree)"}});
+  }
+}
+
 KDL::RigidBodyInertia with_fixed_branches(const urdf::Link& link, const urdf::Joint* skip,
-                                          std::vector<UrdfProblem>& problems) {
+                                          std::vector<UrdfProblem>& problems, std::set<std::string>& met) {
+  meet(link, met);
   check_link(link, problems);
   KDL::RigidBodyInertia total = link_inertia(link);
   for (std::size_t i = 0; i < link.child_joints.size(); ++i) {
@@ -254,7 +267,7 @@ KDL::RigidBodyInertia with_fixed_branches(const urdf::Link& link, const urdf::Jo
     }
     check_joint(j, problems);
     total = total + to_kdl(j.parent_to_joint_origin_transform) *
-                        with_fixed_branches(*link.child_links[i], nullptr, problems);
+                        with_fixed_branches(*link.child_links[i], nullptr, problems, met);
   }
   return total;
 }
@@ -289,7 +302,9 @@ UrdfChain urdf_chain_from_model(const urdf::ModelInterface& model, const std::st
 
   // Walk up from the tip to the base, then convert top-down.
   std::vector<urdf::JointConstSharedPtr> joints_down;
+  std::set<std::string> met;
   for (urdf::LinkConstSharedPtr link = model.getLink(tip_link); link->name != base_link;) {
+    meet(*link, met);
     const urdf::JointConstSharedPtr j = link->parent_joint;
     if (!j) {
       throw UrdfError({{Subject::kTipLink, "tip link " + quoted(tip_link) + " is not below base link " +
@@ -299,6 +314,8 @@ UrdfChain urdf_chain_from_model(const urdf::ModelInterface& model, const std::st
     link = model.getLink(j->parent_link_name);
   }
   std::reverse(joints_down.begin(), joints_down.end());
+  // The conversion below meets each of these links again, and their fixed branches.
+  met = {base_link};
 
   std::vector<UrdfProblem> problems;
   check_link(*model.getLink(base_link), problems);  // carried by nothing, but a mass < 0 is still wrong
@@ -315,7 +332,7 @@ UrdfChain urdf_chain_from_model(const urdf::ModelInterface& model, const std::st
     const urdf::Joint* next = index + 1 < joints_down.size() ? joints_down[index + 1].get() : nullptr;
     check_joint(*j, problems);
     // Fixed branches off the chain (also below the tip) are carried by the link.
-    const KDL::RigidBodyInertia child_inertia = with_fixed_branches(*child, next, problems);
+    const KDL::RigidBodyInertia child_inertia = with_fixed_branches(*child, next, problems, met);
     const KDL::Frame origin = pending * to_kdl(j->parent_to_joint_origin_transform);
     if (j->type == urdf::Joint::FIXED) {
       if (!segments.empty()) {

@@ -4,6 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "avf/sim/trial_runner.hpp"
+
 namespace avf::sim {
 
 namespace {
@@ -96,6 +98,19 @@ void OperatorParams::declare(config::Section& top) {
       s.require(std::filesystem::exists(f), "tasks_dir", "no " + f.string());
     }
   });
+}
+
+std::vector<config::Issue> OperatorParams::check_resources() const {
+  // Missing files are already issues of the binding (above); this reads them.
+  for (int k = 1; k <= 3; ++k) {
+    if (!std::filesystem::exists(tasks_dir / ("task" + std::to_string(k) + ".json"))) return {};
+  }
+  try {
+    (void)load_tasks(tasks_dir);
+  } catch (const config::ConfigError& e) {
+    return e.issues();
+  }
+  return {};
 }
 
 const Subject* OperatorParams::find_subject(std::string_view id) const {

@@ -2,14 +2,19 @@
 // Enums are written as integers (their order in the IDL); docs/topics.md lists them.
 #pragma once
 
+#include <fastrtps/types/TypeObject.h>
+#include <fastrtps/types/TypeObjectFactory.h>
+
 #include <cmath>
 #include <limits>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
+#include "avf/core/escape.hpp"
 #include "avf/dds/fields.hpp"
 
 namespace avf::dds {
@@ -33,9 +38,68 @@ constexpr std::int64_t enum_count(msg::ClutchMode) { return msg::CLUTCH_DISABLED
 constexpr std::int64_t enum_count(msg::CorridorShape) { return msg::CORRIDOR_STADIUM + 1; }
 constexpr std::int64_t enum_count(msg::RobotMode) { return msg::ROBOT_MODE_FAULT + 1; }
 constexpr std::int64_t enum_count(msg::TrialCondition) { return msg::CONDITION_VF + 1; }
-constexpr std::int64_t enum_count(msg::CommandKind) { return msg::COMMAND_SIM_RESET_ROBOT + 1; }
+constexpr std::int64_t enum_count(msg::CommandKind) { return msg::COMMAND_SIM_DROP_INPUT + 1; }
 constexpr std::int64_t enum_count(msg::ProcessState) { return msg::PROCESS_FAULT + 1; }
 constexpr std::int64_t enum_count(msg::DiagnosticLevel) { return msg::DIAG_ERROR + 1; }
+
+// The IDL's description of the value being converted, from the TypeObjects the IDL
+// compiler generates (-typeobject): a sequence's bound is there and only there (the C++
+// type is a std::vector), so the bound checked comes from the IDL itself. nullptr where
+// no description is known: then only what the C++ type knows is checked.
+using IdlType = const eprosima::fastrtps::types::TypeIdentifier*;
+
+// The members of the struct `id` names, or nullptr.
+inline const eprosima::fastrtps::types::CompleteStructType* idl_struct(IdlType id) {
+  namespace xt = eprosima::fastrtps::types;
+  if (id == nullptr || id->_d() != xt::EK_COMPLETE) return nullptr;
+  const xt::TypeObject* o = xt::TypeObjectFactory::get_instance()->get_type_object(id);
+  if (o == nullptr || o->_d() != xt::EK_COMPLETE || o->complete()._d() != xt::TK_STRUCTURE) return nullptr;
+  return &o->complete().struct_type();
+}
+
+inline IdlType idl_member(const eprosima::fastrtps::types::CompleteStructType* s, std::string_view name) {
+  if (s == nullptr) return nullptr;
+  for (const auto& m : s->member_seq()) {
+    if (m.detail().name() == name) return &m.common().member_type_id();
+  }
+  return nullptr;
+}
+
+// A sequence's bound (0: unbounded) and its elements' description.
+struct IdlSequence {
+  std::uint32_t bound = 0;
+  IdlType element = nullptr;
+};
+inline bool idl_sequence(IdlType id, IdlSequence& out) {
+  namespace xt = eprosima::fastrtps::types;
+  if (id == nullptr) return false;
+  if (id->_d() == xt::TI_PLAIN_SEQUENCE_SMALL) {
+    out = {id->seq_sdefn().bound(), id->seq_sdefn().element_identifier()};
+    return true;
+  }
+  if (id->_d() == xt::TI_PLAIN_SEQUENCE_LARGE) {
+    out = {id->seq_ldefn().bound(), id->seq_ldefn().element_identifier()};
+    return true;
+  }
+  return false;
+}
+
+inline IdlType idl_array_element(IdlType id) {
+  namespace xt = eprosima::fastrtps::types;
+  if (id == nullptr) return nullptr;
+  if (id->_d() == xt::TI_PLAIN_ARRAY_SMALL) return id->array_sdefn().element_identifier();
+  if (id->_d() == xt::TI_PLAIN_ARRAY_LARGE) return id->array_ldefn().element_identifier();
+  return nullptr;
+}
+
+// A DDS string ends at its first NUL: the reader would get only the text before it.
+inline void refuse_nul(const std::string& text) {
+  if (const auto at = text.find('\0'); at != std::string::npos) {
+    throw std::invalid_argument("the string holds a NUL character (\\u0000) at offset " + std::to_string(at) +
+                                ": a DDS string ends at its first NUL, the reader would get only the " +
+                                std::to_string(at) + " characters before it");
+  }
+}
 
 template <class F>
 nlohmann::json value_to_json(F& f);
@@ -70,16 +134,17 @@ nlohmann::json value_to_json(F& f) {
 }
 
 template <class F>
-void value_from_json(const nlohmann::json& j, F& f, const std::string& path);
+void value_from_json(const nlohmann::json& j, F& f, const std::string& path, IdlType idl);
 
 struct FromJson {
   const nlohmann::json& in;
   std::string path;
+  const eprosima::fastrtps::types::CompleteStructType* idl = nullptr;
   std::set<std::string> seen = {};  // the keys the type has: any other key is refused
   template <class F>
   void operator()(const char* key, F& f) {
     seen.insert(key);
-    if (auto it = in.find(key); it != in.end()) value_from_json(*it, f, path + key);
+    if (auto it = in.find(key); it != in.end()) value_from_json(*it, f, path + key, idl_member(idl, key));
   }
 };
 
@@ -112,7 +177,7 @@ D integer_from_json(const nlohmann::json& j) {
 }
 
 template <class F>
-void value_from_json(const nlohmann::json& j, F& f, const std::string& path) {
+void value_from_json(const nlohmann::json& j, F& f, const std::string& path, IdlType idl) {
   using D = std::remove_cvref_t<F>;
   try {
     if constexpr (std::is_enum_v<D>) {
@@ -134,35 +199,46 @@ void value_from_json(const nlohmann::json& j, F& f, const std::string& path) {
       if (!std::isfinite(v)) throw std::invalid_argument("must be finite");
       f = static_cast<D>(v);
     } else if constexpr (std::is_same_v<D, std::string>) {
-      f = j.get<D>();
+      auto text = j.get<D>();
+      refuse_nul(text);
+      f = std::move(text);
     } else if constexpr (IsFixedString<D>) {
       const auto text = j.get<std::string>();
+      refuse_nul(text);  // fixed_string's assignment would cut it there, silently
       if (text.size() > D::max_size) {
         throw std::invalid_argument("string longer than " + std::to_string(D::max_size));
       }
       f = text;
     } else if constexpr (HasFields<D, FromJson>) {
       if (!j.is_object()) throw std::invalid_argument("expected an object");
-      FromJson v{j, path.empty() ? path : path + "."};
+      FromJson v{j, path.empty() ? path : path + ".", idl_struct(idl)};
       visit_fields(f, v);
       for (const auto& [key, value] : j.items()) {
         if (!v.seen.count(key)) {
-          throw std::invalid_argument("unknown field '" + v.path + key.substr(0, 64) +
+          // The key is the input's: escaped (found by fuzz_topic_json, strict messages).
+          throw std::invalid_argument("unknown field '" + v.path + escaped(key, 64) +
                                       "' (the type's fields: vfctl echo shows them)");
         }
       }
     } else if constexpr (requires { f.resize(0); }) {
       if (!j.is_array()) throw std::invalid_argument("expected an array");
-      if constexpr (requires { f.max_size(); }) {
-        if (j.size() > f.max_size()) throw std::invalid_argument("more than " + std::to_string(f.max_size()) + " elements");
+      IdlSequence seq;
+      if (idl_sequence(idl, seq) && seq.bound != 0 && j.size() > seq.bound) {
+        // The writer would refuse the sample ("write failed"): named here instead.
+        throw std::invalid_argument(std::to_string(j.size()) + " elements, more than the " +
+                                    std::to_string(seq.bound) + " the IDL allows (sequence<..., " +
+                                    std::to_string(seq.bound) + ">)");
       }
+      if (j.size() > f.max_size()) throw std::invalid_argument("more than " + std::to_string(f.max_size()) + " elements");
       f.resize(j.size());
-      for (std::size_t i = 0; i < j.size(); ++i) value_from_json(j[i], f[i], path + "[" + std::to_string(i) + "]");
+      for (std::size_t i = 0; i < j.size(); ++i)
+        value_from_json(j[i], f[i], path + "[" + std::to_string(i) + "]", seq.element);
     } else {
       if (!j.is_array() || j.size() != f.size()) {
         throw std::invalid_argument("expected an array of " + std::to_string(f.size()));
       }
-      for (std::size_t i = 0; i < f.size(); ++i) value_from_json(j[i], f[i], path + "[" + std::to_string(i) + "]");
+      for (std::size_t i = 0; i < f.size(); ++i)
+        value_from_json(j[i], f[i], path + "[" + std::to_string(i) + "]", idl_array_element(idl));
     }
   } catch (const nlohmann::json::exception& e) {
     throw std::invalid_argument(path + ": " + e.what());
@@ -183,10 +259,17 @@ nlohmann::json to_json(const T& message) {
 // Fills `message` from JSON; absent fields keep their value. Throws
 // std::invalid_argument naming the field on a type mismatch, an unknown field, an integer
 // out of its field's range (no wrap), an enum value outside the IDL's, a non-finite
-// number or a string or sequence longer than its bound.
+// number, a string holding a NUL, or a string or sequence longer than its IDL bound.
+// The sequence bounds come from the type's TypeObject, known for every topic type
+// (registered once a sample of its IDL file exists, as `message` does).
 template <class T>
 void from_json(const nlohmann::json& j, T& message) {
-  json_detail::value_from_json(j, message, "");
+  json_detail::IdlType idl = nullptr;
+  if constexpr (requires { TopicOf<T>::info; }) {
+    idl = eprosima::fastrtps::types::TypeObjectFactory::get_instance()->get_type_identifier(
+        std::string(TopicOf<T>::info.type), true);
+  }
+  json_detail::value_from_json(j, message, "", idl);
 }
 
 }  // namespace avf::dds

@@ -48,6 +48,11 @@ struct EmgBridgeParams {
 
   // Declares the keys inside the service's section (myo_bridge.*).
   void declare(config::Section& s);
+  // What the start needs of the files named, for --check-config and the start alike
+  // (keys relative to the section): a replay's recording loads as configure() loads it.
+  // A serial port is not checked: the armband's dongle may be plugged in later, and the
+  // source keeps trying to open it (docs/emg.md).
+  std::vector<config::Issue> check_resources() const;
   SyntheticParams synthetic() const;
   MyoSerialParams myo() const;
   bool sim_clock() const { return clock == "sim" && source != "myo"; }

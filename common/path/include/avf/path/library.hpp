@@ -68,7 +68,11 @@ class Library {
     std::uint32_t version = 0;   // increases on every selection, survives restarts
   };
   Active active() const { return active_; }
-  // Makes `id` active with version + 1 ("" clears it, also + 1); persisted.
+  // The largest version: active.json holding another value (or not an integer) is a
+  // broken file; a selection past it is refused (never wraps to 0, "no path").
+  static constexpr std::uint32_t kMaxVersion = 0xFFFFFFFEu;
+  // Makes `id` active with version + 1 ("" clears it, also + 1); persisted. Throws
+  // PathError past kMaxVersion.
   Active select(const std::string& id);
 
   // Test hook: called with (file, bytes written so far) during each write, so a test

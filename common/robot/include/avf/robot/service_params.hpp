@@ -36,6 +36,7 @@ struct DriverServiceParams {
   bool lock_memory = false;
   std::int64_t fifo_priority = 0;
   std::int64_t cpu = -1;
+  bool fault_injection = false;            // sim: COMMAND_SIM_DROP_INPUT accepted (input_drop.hpp)
 
   // Declares section "robot_driver" on `top`.
   void declare(config::Section& top);

@@ -48,6 +48,9 @@ struct OperatorParams {
 
   // Declares the "sim_operator" section of `top`.
   void declare(config::Section& top);
+  // What the start needs of the files named, for --check-config and the start alike:
+  // task1.json .. task3.json in tasks_dir load (load_tasks' checks).
+  std::vector<config::Issue> check_resources() const;
   // The subject called `id`, or nullptr.
   const Subject* find_subject(std::string_view id) const;
   // The subject called `id`, or the table's first when there is none of that name.
