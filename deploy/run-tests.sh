@@ -42,7 +42,16 @@ if [ $sanitize -eq 1 ]; then
   cmake --build "$asan" -j"$(nproc)" --target $unit_targets
   for t in $unit_targets; do
     echo "-- $t"
-    (cd "$asan" && "./bin/$t" --gtest_brief=1)
+    filter=()
+    # The CommandResponder tests join a DDS domain, and Fast DDS 2.9 itself deletes a
+    # statistics reader through the wrong type when a DataReader is deleted
+    # (new-delete-type-mismatch inside libfastrtps, 64 vs 56 bytes): they run in the plain
+    # ctest above, not here. The rest of avf_dds_tests (no DDS entities) runs here.
+    [ "$t" = avf_dds_tests ] && filter=(--gtest_filter=-CommandResponder.*)
+    # urdfdom leaks the links of a URDF with a joint loop (a shared_ptr cycle), which
+    # UrdfChain.ALoopOfJointsIsRefusedNamingTheLink parses on purpose: suppressed, as in
+    # the fuzz runs.
+    (cd "$asan" && LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp" "./bin/$t" --gtest_brief=1 "${filter[@]}")
   done
 
   echo "== hand-offs and the logger's queue under the thread sanitizer"
