@@ -255,8 +255,9 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
   auto state_line = [&](msg::ProcessState& state) {
     std::lock_guard lock(status_mutex);
     const bool budget_ok = within_budget.load();
-    state = budget_ok && have_budget.load() ? msg::PROCESS_RUNNING : msg::PROCESS_DEGRADED;
-    return std::string(!have_budget.load() ? "no force budget from robot-driver yet: live parameters refused; " : "") +
+    const bool budget_known = have_budget.load();
+    state = budget_ok && budget_known ? msg::PROCESS_RUNNING : msg::PROCESS_DEGRADED;
+    return std::string(budget_known ? "" : "no force budget from robot-driver yet: live parameters refused; ") +
            (budget_ok ? "" : "parameters exceed the force budget: no force; ") +
            std::string(fixture_on ? "" : "fixture off; ") + status;
   };

@@ -19,6 +19,17 @@
 namespace avf::dds {
 namespace {
 
+// The message from_json refuses `j` with, or "" when it is accepted.
+template <class T>
+std::string from_json_error(const nlohmann::json& j, T sample) {
+  try {
+    from_json(j, sample);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
 struct NameCollector {
   std::vector<std::string> names;
   template <class F>
@@ -130,14 +141,7 @@ TEST(Json, BadInputNamesTheField) {
 // value beyond the IDL's, a fraction for an integer and a string for a flag are refused,
 // naming the field.
 TEST(Json, NoSilentGuesses) {
-  auto error = [](const char* text, auto sample) -> std::string {
-    try {
-      from_json(nlohmann::json::parse(text), sample);
-    } catch (const std::invalid_argument& e) {
-      return e.what();
-    }
-    return "";
-  };
+  auto error = [](const std::string& text, auto sample) { return from_json_error(nlohmann::json::parse(text), sample); };
   EXPECT_EQ(error(R"({"revision": -1})", msg::FixtureParameters{}),
             "revision: value -1 is negative for an unsigned field");
   EXPECT_EQ(error(R"({"revision": 4294967296})", msg::FixtureParameters{}),
@@ -157,14 +161,7 @@ TEST(Json, NoSilentGuesses) {
 // "a\u0000b" without a word (and fixed_string's assignment cut it there too). Refused,
 // naming the field.
 TEST(Json, AStringHoldingANulIsRefusedNamingTheField) {
-  auto error = [](const std::string& text, auto sample) -> std::string {
-    try {
-      from_json(nlohmann::json::parse(text), sample);
-    } catch (const std::invalid_argument& e) {
-      return e.what();
-    }
-    return "";
-  };
+  auto error = [](const std::string& text, auto sample) { return from_json_error(nlohmann::json::parse(text), sample); };
   EXPECT_EQ(error(R"({"text": "a\u0000b"})", msg::SessionCommand{}),
             "text: the string holds a NUL character (\\u0000) at offset 1: a DDS string ends at its first "
             "NUL, the reader would get only the 1 characters before it");
@@ -190,14 +187,7 @@ TEST(Json, AnUnknownKeyIsQuotedEscaped) {
 // (the check compared with std::vector::max_size()) and `vfctl pub` failed in the writer
 // ("write failed"). The bound is the IDL's, read from the generated TypeObject.
 TEST(Json, ASequenceLongerThanItsIdlBoundIsRefusedNamingTheFieldAndTheBound) {
-  auto error = [](const nlohmann::json& j, auto sample) -> std::string {
-    try {
-      from_json(j, sample);
-    } catch (const std::invalid_argument& e) {
-      return e.what();
-    }
-    return "";
-  };
+  auto error = [](const nlohmann::json& j, auto sample) { return from_json_error(j, sample); };
   auto samples = [](std::size_t n) {
     return nlohmann::json{{"samples", std::vector<nlohmann::json>(n, nlohmann::json::object())}};
   };

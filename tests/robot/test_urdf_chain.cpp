@@ -191,6 +191,16 @@ std::string refusal(const std::string& file, const std::string& base = "base_lin
   return "(accepted)";
 }
 
+// The UrdfError urdf_chain_from_string refuses `text` with, or "(accepted)".
+std::string refusal_of_text(const std::string& text, const std::string& base, const std::string& tip) {
+  try {
+    urdf_chain_from_string(text, base, tip);
+  } catch (const avf::robot::UrdfError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
 ::testing::AssertionResult names(const std::string& message, const std::vector<std::string>& parts) {
   for (const std::string& part : parts) {
     if (message.find(part) == std::string::npos)
@@ -316,24 +326,14 @@ TEST(UrdfChain, ALoopOfJointsIsRefusedNamingTheLink) {
     <joint name="j0" type="revolute"><parent link="base_link"/><child link="b"/>)" + limit + R"(</joint>
     <joint name="self" type="revolute"><parent link="a"/><child link="a"/>)" + limit + R"(</joint>
     <joint name="to_tcp" type="fixed"><parent link="a"/><child link="tcp"/></joint></robot>)";
-  try {
-    urdf_chain_from_string(self_loop, "base_link", "tcp");
-    FAIL() << "accepted";
-  } catch (const avf::robot::UrdfError& e) {
-    EXPECT_TRUE(names(e.what(), {"link 'a'", "twice", "loop"}));
-  }
+  EXPECT_TRUE(names(refusal_of_text(self_loop, "base_link", "tcp"), {"link 'a'", "twice", "loop"}));
   // On a fixed branch the chain carries: link1 -> c -> c -> ... (the tip walk is sound).
   const std::string branch_loop = R"(<robot name="branch"><link name="base_link"/><link name="link1">)" + mass +
                                   R"(</link><link name="c"/>
     <joint name="j1" type="revolute"><parent link="base_link"/><child link="link1"/>)" + limit + R"(</joint>
     <joint name="a_to_c" type="fixed"><parent link="link1"/><child link="c"/></joint>
     <joint name="c_to_c" type="fixed"><parent link="c"/><child link="c"/></joint></robot>)";
-  try {
-    urdf_chain_from_string(branch_loop, "base_link", "link1");
-    FAIL() << "accepted";
-  } catch (const avf::robot::UrdfError& e) {
-    EXPECT_TRUE(names(e.what(), {"link 'c'", "twice", "loop"}));
-  }
+  EXPECT_TRUE(names(refusal_of_text(branch_loop, "base_link", "link1"), {"link 'c'", "twice", "loop"}));
 }
 
 }  // namespace

@@ -14,22 +14,15 @@ export FASTDDS_DEFAULT_PROFILES_FILE=$src/configs/qos/avf_qos.xml
 export AVF_DOMAIN_ID=162  # a start that is not refused joins this domain until the timeout
 passed=0
 
-# expect_refused NAME SERVICE JSON TEXT...: check and start exit 2 with one message holding every TEXT.
+# shellcheck source=config_check_lib.sh
+. "$(dirname "$0")/config_check_lib.sh"
+# expect_refused NAME SERVICE JSON TEXT...: avf-SERVICE on a configuration of JSON is
+# refused (refused_by).
 expect_refused() {
   local name=$1 service=$2 json=$3
   shift 3
   printf '%s\n' "$json" > "$tmp/$name.json"
-  "$bin/avf-$service" --check-config --config "$tmp/$name.json" > "$tmp/check.out" 2> "$tmp/check.err"; local rc_check=$?
-  timeout 15 "$bin/avf-$service" --config "$tmp/$name.json" > "$tmp/start.out" 2> "$tmp/start.err"; local rc_start=$?
-  [ $rc_check -eq 2 ] || fail "$name: --check-config exit $rc_check, expected 2: $(cat "$tmp/check.out" "$tmp/check.err")"
-  [ $rc_start -eq 2 ] || fail "$name: start exit $rc_start, expected 2: $(tail -5 "$tmp/start.err")"
-  cmp -s "$tmp/check.err" "$tmp/start.err" ||
-    fail "$name: check and start differ:$(printf '\n  check: %s' "$(cat "$tmp/check.err")")$(printf '\n  start: %s' "$(cat "$tmp/start.err")")"
-  for text in "$@"; do
-    grep -qF -- "$text" "$tmp/check.err" || fail "$name: message does not name '$text': $(cat "$tmp/check.err")"
-  done
-  echo "ok: $name: exit 2 from check and start:$(sed -n 2p "$tmp/check.err")"
-  passed=$((passed + 1))
+  refused_by "$name" "$bin/avf-$service" "$tmp/$name.json" "$@"
 }
 
 touch "$tmp/a_file"

@@ -24,22 +24,13 @@ config() {
 EOF
 }
 
-# expect_refused NAME CONFIG TEXT...: check and start exit 2 with one message holding every TEXT.
+# shellcheck source=config_check_lib.sh
+. "$(dirname "$0")/config_check_lib.sh"
+# expect_refused NAME CONFIG TEXT...: robot-driver on CONFIG is refused (refused_by).
 expect_refused() {
   local name=$1 cfg=$2
   shift 2
-  "$bin" --check-config --config "$cfg" > "$tmp/check.out" 2> "$tmp/check.err"; local rc_check=$?
-  # A start that is not refused would run: the timeout ends it (exit 124).
-  timeout 20 "$bin" --config "$cfg" > "$tmp/start.out" 2> "$tmp/start.err"; local rc_start=$?
-  [ $rc_check -eq 2 ] || fail "$name: --check-config exit $rc_check, expected 2: $(cat "$tmp/check.out" "$tmp/check.err")"
-  [ $rc_start -eq 2 ] || fail "$name: start exit $rc_start, expected 2: $(tail -5 "$tmp/start.err")"
-  cmp -s "$tmp/check.err" "$tmp/start.err" ||
-    fail "$name: check and start differ:$(printf '\n  check: %s' "$(cat "$tmp/check.err")")$(printf '\n  start: %s' "$(cat "$tmp/start.err")")"
-  for text in "$@"; do
-    grep -qF -- "$text" "$tmp/check.err" || fail "$name: message does not name '$text': $(cat "$tmp/check.err")"
-  done
-  echo "ok: $name refused by check and start alike: $(grep -m1 -F -- "$1" "$tmp/check.err" | sed 's/^ *//')"
-  passed=$((passed + 1))
+  refused_by "$name" "$bin" "$cfg" "$@"
 }
 
 # bad_urdf NAME SED-EXPR TEXT...: miro_like.urdf with SED-EXPR applied must be refused.

@@ -133,37 +133,30 @@ std::vector<ProfileProblem> check_profiles(const std::filesystem::path& file, co
   std::set<std::string_view> classes;
   for (const topics::TopicInfo& t : topics::kAll) classes.insert(t.qos);
   namespace xml = eprosima::fastrtps::xmlparser;
-  std::string missing;
+  // Data sharing (Fast DDS's default, AUTO, when a profile says nothing) lets a killed
+  // reader take its writer down: the writer locks a mutex in the reader's notification
+  // segment on every write and ends in std::terminate when a dead reader held it
+  // (docs/topics.md, Transport). Robot-driver writes RobotState to every process.
+  std::string missing, sharing;
+  const auto add = [](std::string& list, const char* element, const std::string& name) {
+    list += std::string(list.empty() ? "" : ", ") + "<" + element + " profile_name=\"" + name + "\">";
+  };
   for (std::string_view c : classes) {
     eprosima::fastrtps::PublisherAttributes writer;
     eprosima::fastrtps::SubscriberAttributes reader;
     const std::string name(c);
     if (xml::XMLProfileManager::fillPublisherAttributes(name, writer, false) != xml::XMLP_ret::XML_OK)
-      missing += std::string(missing.empty() ? "" : ", ") + "<data_writer profile_name=\"" + name + "\">";
+      add(missing, "data_writer", name);
+    else if (writer.qos.data_sharing.kind() != fdds::OFF)
+      add(sharing, "data_writer", name);
     if (xml::XMLProfileManager::fillSubscriberAttributes(name, reader, false) != xml::XMLP_ret::XML_OK)
-      missing += std::string(missing.empty() ? "" : ", ") + "<data_reader profile_name=\"" + name + "\">";
+      add(missing, "data_reader", name);
+    else if (reader.qos.data_sharing.kind() != fdds::OFF)
+      add(sharing, "data_reader", name);
   }
   if (!missing.empty()) {
     problems.push_back({false, named + ": no " + missing +
                                    " (every QoS class the topics use needs a data_writer and a data_reader profile)"});
-  }
-  // Data sharing (Fast DDS's default, AUTO, when a profile says nothing) lets a killed
-  // reader take its writer down: the writer locks a mutex in the reader's notification
-  // segment on every write and ends in std::terminate when a dead reader held it
-  // (docs/topics.md, Transport). Robot-driver writes RobotState to every process.
-  std::string sharing;
-  for (std::string_view c : classes) {
-    eprosima::fastrtps::PublisherAttributes writer;
-    eprosima::fastrtps::SubscriberAttributes reader;
-    const std::string name(c);
-    if (xml::XMLProfileManager::fillPublisherAttributes(name, writer, false) == xml::XMLP_ret::XML_OK &&
-        writer.qos.data_sharing.kind() != fdds::OFF) {
-      sharing += std::string(sharing.empty() ? "" : ", ") + "<data_writer profile_name=\"" + name + "\">";
-    }
-    if (xml::XMLProfileManager::fillSubscriberAttributes(name, reader, false) == xml::XMLP_ret::XML_OK &&
-        reader.qos.data_sharing.kind() != fdds::OFF) {
-      sharing += std::string(sharing.empty() ? "" : ", ") + "<data_reader profile_name=\"" + name + "\">";
-    }
   }
   if (!sharing.empty()) {
     problems.push_back({false, named + ": " + sharing +

@@ -153,7 +153,8 @@ EmgRecording read_emg_csv(const std::filesystem::path& file, double libemg_rate_
         char value[32];
         std::snprintf(value, sizeof value, "%.17g", q);
         throw CsvError(quoted_file(file) + ": line " + std::to_string(t.lines[i]) + ", column 'seq': " + value +
-                       " is not an integer in [0, 9007199254740992] (2^53)");
+                       " is not an integer in [0, " + std::to_string(static_cast<std::uint64_t>(kMaxSeq)) +
+                       "] (2^53)");
       }
       s.sample_index = static_cast<std::uint64_t>(q);
     } else {

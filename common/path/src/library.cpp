@@ -68,11 +68,9 @@ nlohmann::json parse_path_json(std::string_view text, const std::string& source)
   }
   try {
     return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    // nlohmann quotes the last token it read, which may be binary: escaped.
-    throw PathError(escaped(source, 240) + ": not a JSON path file: " + escaped(e.what(), 200));
-  } catch (const nlohmann::json::out_of_range& e) {
-    // A number beyond a double (1e400) is this, not a parse_error.
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error, or out_of_range for a number beyond a double (1e400). nlohmann quotes
+    // the last token it read, which may be binary: escaped.
     throw PathError(escaped(source, 240) + ": not a JSON path file: " + escaped(e.what(), 200));
   }
 }
