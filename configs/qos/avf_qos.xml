@@ -47,9 +47,9 @@
       </rtps>
     </participant>
 
-    <!-- control: RobotState, FixtureCommand, HandWrench at 1 kHz. Only the newest
-         sample matters; a lost one is replaced a millisecond later, so no
-         retransmission. Over UDP like every topic (no data sharing: see above). -->
+    <!-- control: RobotState, HandWrench at 1 kHz. Only the newest sample matters; a
+         lost one is replaced a millisecond later, so no retransmission. Over UDP like
+         every topic (no data sharing: see above). No liveliness lease (see command). -->
     <data_writer profile_name="control">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -67,6 +67,48 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- command: FixtureCommand at 1 kHz: control, plus a liveliness lease. The
+         middleware asserts the writer every 50 ms; a writer not heard for 300 ms (its
+         process stopped or killed) is not alive, and robot-driver stops waiting for it
+         in lockstep (docs/robot.md, "The watchdog in lockstep"), long before the 3 s
+         participant lease unmatches it. Readers request the same lease, so a writer
+         that offers none (a program with default QoS) does not match them.
+         Only this topic has a lease: Fast DDS 2.9 renews every automatic-liveliness
+         writer a reader participant tracks when any one participant asserts its own
+         (eProsima/Fast-DDS issue 4373, fixed after 2.9), so a lease on HandWrench too
+         made sim-operator's assertions keep a stopped fixture-controller "alive" in
+         robot-driver (test robot_driver_lockstep_watchdog_lab_stop). -->
+    <data_writer profile_name="command">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>0</sec><nanosec>300000000</nanosec></lease_duration>
+          <announcement_period><sec>0</sec><nanosec>50000000</nanosec></announcement_period>
+        </liveliness>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="command">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>0</sec><nanosec>300000000</nanosec></lease_duration>
+        </liveliness>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>

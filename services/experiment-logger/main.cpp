@@ -139,6 +139,7 @@ class ExperimentLogger {
   template <class T>
   void on_sample(std::uint32_t table, const T& sample, const fdds::SampleInfo& info) {
     core_->push(dds::to_row(sample, table, core_->tables()[table].columns.size(), info));
+    if constexpr (std::is_same_v<T, msg::RobotState>) fault_.observe(sample.mode() == msg::ROBOT_MODE_FAULT, sample.seq());
     if constexpr (std::is_same_v<T, msg::Path>) {
       std::lock_guard lock(path_mutex_);
       path_msg_ = sample;
@@ -153,6 +154,12 @@ class ExperimentLogger {
       pending.swap(commands_);
     }
     for (const auto& c : pending) handle(c);
+    if (std::uint64_t tick = 0; fault_.take_entry(tick)) {
+      if (const auto r = logger::abort_trial_for_fault(*core_, tick, reference())) {
+        ctx_.diagnostic(r->ok ? msg::DIAG_WARN : msg::DIAG_ERROR, "trial_aborted", r->message);
+        publish_state();
+      }
+    }
     for (const auto& [name, value] : logger::counters(core_->stats(), core_->tables(), core_->current_trial())) {
       ctx_.counter(name).store(static_cast<std::int64_t>(value), std::memory_order_relaxed);
     }
@@ -176,15 +183,20 @@ class ExperimentLogger {
     logger::LoggerCommand command;
   };
 
-  void handle(const Pending& c) {
-    const auto r = logger::apply(*core_, c.command, [this](int task, std::string& why) {
+  // The metrics reference of a trial stop: the Path topic's path, or the task file's.
+  logger::ReferenceProvider reference() {
+    return [this](int task, std::string& why) {
       std::optional<logger::TopicPath> topic;
       {
         std::lock_guard lock(path_mutex_);
         if (path_msg_) topic = dds::topic_path_from_msg(*path_msg_);
       }
       return references_.resolve(task, topic ? &*topic : nullptr, why);
-    });
+    };
+  }
+
+  void handle(const Pending& c) {
+    const auto r = logger::apply(*core_, c.command, reference(), &fault_);
     ++commands_handled_;
     if (r.ok) ctx_.log().info("{}", r.message);
     else ctx_.diagnostic(msg::DIAG_WARN, "logger_command_refused", r.message);
@@ -200,6 +212,7 @@ class ExperimentLogger {
   ServiceContext& ctx_;
   std::unique_ptr<logger::SessionLogger> core_;
   logger::TrialReferences references_;  // main thread only
+  logger::RobotFaultWatch fault_;        // RobotState.mode: a trial in FAULT is aborted
   dds::Writer<msg::SessionState> state_writer_;
   std::mutex commands_mutex_;
   std::deque<Pending> commands_;

@@ -4,7 +4,11 @@
 // Calibration (vfctl emg calibrate rest|mvc --seconds N) is recorded from the live
 // stream by avf::emg::CalibrationSession, persisted to the configured file and published
 // latched, so a restarted estimator resumes with it. Until a calibration exists the
-// clutch stays closed. The messages are converted by avf/dds/emg_msg.hpp.
+// clutch stays closed. Each recording is announced on the same latched Calibration when
+// it starts (the prompt: rest or MVC, its lead-in and window) and again when it ends
+// (PROMPT_NONE): the console and sim-operator's simulated surgeon act on that, never on
+// the command, which they may not have heard. The messages are converted by
+// avf/dds/emg_msg.hpp.
 #include "avf/core/resource_check.hpp"
 #include "avf/dds/command_responder.hpp"
 #include "avf/dds/emg_msg.hpp"
@@ -44,9 +48,23 @@ void run(ServiceContext& ctx, Params& p) {
   emg::EmgProcessor processor;
   processor.configure(p.pipeline.processing);
   emg::CalibrationSession calibration(p.pipeline);
-  msg::Calibration cal_msg;
+  msg::Calibration cal_msg;  // the calibration in use and the recording under way (the mutex's)
   auto publish_calibration = [&](const emg::Calibration& c) {
     dds::calibration_to_msg(c, cal_msg);
+    calibration_writer.write(cal_msg);
+  };
+  std::int64_t last_device_ns = 0;  // of the newest sample processed
+  // The recording under way (or none): with the calibration in use, on the latched topic.
+  auto announce = [&](const emg::CalibrationPrompt& prompt, std::uint64_t command_id) {
+    using Kind = emg::CalibrationRecorder::Kind;
+    cal_msg.prompt(!prompt.active ? msg::PROMPT_NONE : prompt.kind == Kind::kMvc ? msg::PROMPT_MVC : msg::PROMPT_REST);
+    cal_msg.prompt_command_id(command_id);
+    if (prompt.active) {
+      cal_msg.prompt_stamp_ns(wall_clock_ns());
+      cal_msg.prompt_lead_in_s(prompt.lead_in_s);
+      cal_msg.prompt_window_s(prompt.window_s);
+      cal_msg.prompt_window_start_ns(last_device_ns + static_cast<std::int64_t>(prompt.lead_in_s * 1e9));
+    }
     calibration_writer.write(cal_msg);
   };
   if (const auto r = calibration.load_saved(processor)) {
@@ -83,7 +101,10 @@ void run(ServiceContext& ctx, Params& p) {
           return dds::CommandResponder::Answer{false, *refusal};
         }
         pending_id = c.command_id();
-        ctx.log().info("recording {} for {} s", rest ? "rest" : "MVC", c.value());
+        const emg::CalibrationPrompt prompt = calibration.prompt();
+        announce(prompt, pending_id);
+        ctx.log().info("recording {} for {} s: prompt announced, the window opens {} s of stream after it",
+                       rest ? "rest" : "MVC", c.value(), prompt.lead_in_s);
         return std::nullopt;
       },
       [&](const msg::SessionCommand&, const std::string& why) { ctx.diagnostic(msg::DIAG_WARN, "command_refused", why); });
@@ -99,9 +120,11 @@ void run(ServiceContext& ctx, Params& p) {
     const std::int64_t now = monotonic_ns();
     last_frame_ns = now;
     for (const auto& s : f.samples()) {
+      last_device_ns = s.device_time_ns();
       processor.update(dds::sample_from_msg(s), now, out);
       if (const auto r = calibration.add(out, processor, wall_clock_ns())) {
-        if (r->in_use) publish_calibration(*r->in_use);
+        if (r->in_use) dds::calibration_to_msg(*r->in_use, cal_msg);
+        announce(calibration.prompt(), pending_id);  // the recording ended: with the new calibration, if any
         reply(pending_id, r->ok, r->message);
       }
     }

@@ -34,6 +34,9 @@
 namespace avf {
 namespace {
 
+// How often a tick's wait looks at its peers' liveliness (ResponderPresence).
+constexpr std::int64_t kLivelinessSlice_ns = 20'000'000;
+
 // COMMAND_SIM_DROP_INPUT: a refusal with its reason, or nullopt (accepted; the reply comes
 // when the window has ended, with the ticks and the count).
 std::optional<dds::CommandResponder::Answer> drop_input_answer(const msg::SessionCommand& c,
@@ -103,6 +106,9 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
   robot::SimResetRequest reset;
   robot::ModeSignal mode_signal;
   robot::InputDrop drop;  // robot_driver.sim.fault_injection: COMMAND_SIM_DROP_INPUT
+  // Each FAULT entry's cause, from the control thread to a diagnostic (service thread).
+  Mailbox<robot::FaultCause> faults;
+  std::uint32_t faults_seen = faults.events();
 
   // Every DDS entity and the service thread before the real-time switch below.
   dds::Writer<msg::RobotState> state_writer(ctx.participant());
@@ -154,11 +160,18 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
         ctx.log().warn("{}", text);
         command_responder.reply(d.command_id, true, text);
       }
+      if (robot::FaultCause c; faults.events() != faults_seen && faults.read(c)) {
+        faults_seen = faults.events();
+        const std::string text = robot::fault_text(c, simulation);
+        ctx.diagnostic(msg::DIAG_ERROR, "robot_fault", text);
+        if (mode_signal.current() == robot::DriverMode::kFault) heartbeat.set_fault(text);
+      }
       std::uint64_t id = 0;
       robot::SimResetRequest::Outcome o{};
       if (!reset.take_outcome(id, o)) continue;
-      command_responder.reply(id, o == robot::SimResetRequest::Outcome::kDone, robot::SimResetRequest::text(o));
-      ctx.log().info("sim reset: {}", robot::SimResetRequest::text(o));
+      const std::string text = reset.message(o);
+      command_responder.reply(id, o == robot::SimResetRequest::Outcome::kDone, text);
+      ctx.log().info("sim reset: {}", text);
     }
   });
 
@@ -220,9 +233,13 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
     if (seq > 0 || !answered) state_writer.write(state);  // state 0 was answered in the handshake
 
     inputs.begin(seq, wrench_expected());
-    const std::int64_t command_wait = command_presence.begin_tick(cmd_reader.matched_writers(), commands.events());
-    const std::int64_t wrench_wait = wrench_presence.begin_tick(wrench_reader.matched_writers(), wrenches.events());
-    inputs.wait(commands, cmd, wrenches, wrench, tick_start + command_wait, tick_start + wrench_wait);
+    command_presence.observe_alive(cmd_reader.alive_writers());
+    wrench_presence.observe_alive(wrench_reader.alive_writers());
+    command_presence.begin_tick(cmd_reader.matched_writers(), commands.events());
+    wrench_presence.begin_tick(wrench_reader.matched_writers(), wrenches.events());
+    inputs.wait_watching(commands, cmd, wrenches, wrench, tick_start, command_presence, wrench_presence,
+                         [&] { return cmd_reader.alive_writers(); }, [&] { return wrench_reader.alive_writers(); },
+                         kLivelinessSlice_ns);
     command_presence.end_tick(inputs.have_command(), commands.events());
     wrench_presence.end_tick(!inputs.wrench_missed(), wrenches.events());
     switch (hand.update(inputs.have_wrench(), seq)) {
@@ -236,12 +253,15 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
     missed_inputs = inputs.missed_inputs();
     robot::PedalSample ps{};
     const bool enable = pedal_gate.update(pedal.read(ps) ? &ps : nullptr, driver.snapshot().stamp_ns, monotonic_ns());
+    const std::uint64_t fault_entries = driver.counters().fault_entries;
     driver.act(inputs.command_input(cmd), enable);
+    if (driver.counters().fault_entries != fault_entries) faults.put(driver.fault_cause());
 
-    // Between this tick and the next: a requested reset of the simulated robot.
-    reset.perform_pending(simulation, driver.mode(), [&] {
+    // Between this tick and the next: a requested reset of the simulated robot (also the
+    // simulation's way out of a FAULT).
+    reset.perform_pending(simulation, driver.mode(), enable, [&] {
       plant.reposition();
-      return driver.restart().empty();
+      return driver.restart();
     });
 
     heartbeat.store(driver.counters());
@@ -251,10 +271,11 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
   ctx.log().info(
       "stopped after {} ticks: missed_commands {} late_commands {} rejected_commands {} "
       "missed_hand_wrenches {} late_hand_wrenches {} rejected_hand_wrenches {} safe_mode_entries {} "
-      "fault_entries {} torque_rate_limited_ticks {} joint_limit_ticks {}",
+      "fault_entries {} fault_clears {} torque_rate_limited_ticks {} joint_limit_ticks {}",
       seq, dc.missed_commands, heartbeat.late_commands->load(), dc.rejected_commands,
       heartbeat.missed_hand_wrenches->load(), heartbeat.late_hand_wrenches->load(),
-      heartbeat.rejected_hand_wrenches->load(), dc.safe_mode_entries, dc.fault_entries, dc.torque_rate_limited,
+      heartbeat.rejected_hand_wrenches->load(), dc.safe_mode_entries, dc.fault_entries, dc.fault_clears,
+      dc.torque_rate_limited,
       dc.position_limit_ticks);
 }
 

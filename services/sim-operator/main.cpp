@@ -8,11 +8,12 @@
 // answers on the wall clock (ResetWait: COMMAND_SIM_RESET_ROBOT to robot-driver;
 // StopRetry: COMMAND_TRIAL_STOP "completed" to experiment-logger), keeps the pedal alive
 // while no RobotState arrives and shows the status. Requests (the latched SessionState
-// or `autostart`) and MVC calibrations reach the listener through a Latest box and atomics.
+// or `autostart`) and intent-estimator's calibration prompts (the latched Calibration,
+// docs/sim-operator.md: the surgeon contracts for the window the estimator announced, not
+// on vfctl's command, which a just-started vfctl may not have delivered here) reach the
+// listener through Latest boxes and atomics.
 #include <atomic>
 #include <mutex>
-
-#include <cmath>
 
 #include "avf/core/latest.hpp"
 #include "avf/dds/service.hpp"
@@ -38,8 +39,10 @@ void run(ServiceContext& ctx, sim::OperatorParams& p) {
   std::string status = "idle";
   std::atomic<bool> pedal_pressed{false};
   std::atomic<int> completed_task{0}, completed_marks{0};
-  std::atomic<double> completed_duration_s{0.0}, mvc_request_s{0.0};
+  std::atomic<double> completed_duration_s{0.0};
+  Latest<sim::MvcPrompt> prompt_box;
   std::atomic<bool> reset_wanted{false}, reset_failed{false};
+  std::atomic<bool> robot_fault{false};  // the newest RobotState said FAULT
   // Two threads write the pedal (the listener, the keep-alive): seq taken and written under one
   // lock, or a reader sees the numbers out of order and counts a late sample as lost.
   std::mutex pedal_mutex;
@@ -57,9 +60,10 @@ void run(ServiceContext& ctx, sim::OperatorParams& p) {
     request_box.put({true, static_cast<int>(p.autostart), s.seed, s.skill});
   }
 
-  std::uint64_t request_seen = 0, drive_seq = 0;  // the listener's state from here
+  std::uint64_t request_seen = 0, prompt_seen = 0, drive_seq = 0;  // the listener's state from here
   sim::TrialTick tick;
   sim::TrialRequest request;
+  sim::MvcPrompt prompt;
   sim::TrialTickOutput due;
   msg::HandWrench wrench;
   msg::MuscleDrive drive;
@@ -74,8 +78,9 @@ void run(ServiceContext& ctx, sim::OperatorParams& p) {
     tick.state.contact_force = s.contact_force();
     tick.state.fixture_force = vec(s.applied_f_ve());
     tick.pose_resets = s.pose_resets();
+    robot_fault.store(s.mode() == msg::ROBOT_MODE_FAULT, std::memory_order_relaxed);
     tick.request = request_box.try_take(request, request_seen) ? &request : nullptr;
-    tick.mvc_s = mvc_request_s.load() > 0 ? mvc_request_s.exchange(0.0) : 0.0;
+    tick.prompt = prompt_box.try_take(prompt, prompt_seen) ? &prompt : nullptr;
     tick.reset_failed = reset_failed.load() && reset_failed.exchange(false);
     runner.update(tick, due);
     const sim::SurgeonOutput& out = runner.output();
@@ -118,18 +123,27 @@ void run(ServiceContext& ctx, sim::OperatorParams& p) {
       ctx.log().warn("subject '{}' not in sim_operator.subjects: using {}", s.subject().to_string(), subject.id);
     request_box.put({s.trial_active(), static_cast<int>(s.task()), subject.seed, subject.skill});
   });
-  std::uint64_t last_calibration = 0;  // vfctl repeats a command until answered: act once per id
-  dds::Reader<msg::SessionCommand> calibration_reader(ctx.participant(), [&](const msg::SessionCommand& c, const auto&) {
-    if (c.kind() != msg::COMMAND_EMG_CALIBRATE_MVC || !std::isfinite(c.value()) || c.value() <= 0 || c.value() > 120)
-      return;
-    if (c.command_id() == last_calibration) return;
-    last_calibration = c.command_id();
-    mvc_request_s.store(c.value());
-    ctx.log().info("EMG calibration: contracting fully for {} s (+1.5 s settle) of simulated time", c.value());
+  // intent-estimator announces each recording on its latched Calibration: a sim-operator
+  // that matched it late (started after the command) still gets the prompt at once.
+  std::uint64_t contracting_for = 0;  // the listener thread's: what the log last said
+  dds::Reader<msg::Calibration> prompt_reader(ctx.participant(), [&](const msg::Calibration& c, const auto&) {
+    const sim::MvcPrompt m{c.prompt_command_id(), c.prompt() == msg::PROMPT_MVC, c.prompt_lead_in_s(),
+                           c.prompt_window_s()};
+    prompt_box.put(m);
+    if (m.contract && m.command_id != contracting_for) {
+      contracting_for = m.command_id;
+      ctx.log().info("EMG calibration prompt (command {}): contracting fully now; the {} s window opens {} s after "
+                     "the prompt", m.command_id, m.window_s, m.lead_in_s);
+    } else if (!m.contract && contracting_for != 0) {
+      contracting_for = 0;
+      ctx.log().info("EMG calibration prompt over (command {}): relaxing", m.command_id);
+    }
   });
-  sim::ReplySlot reset_reply, stop_reply;  // robot-driver's to the reset, experiment-logger's to the stop
+  // robot-driver's to the trial's reset and to a fault's, experiment-logger's to the stop
+  sim::ReplySlot reset_reply, fault_reset_reply, stop_reply;
   dds::Reader<msg::CommandReply> reply_reader(ctx.participant(), [&](const msg::CommandReply& r, const auto&) {
-    for (sim::ReplySlot* slot : {&reset_reply, &stop_reply}) slot->offer(r.command_id(), r.ok(), r.message().to_string());
+    for (sim::ReplySlot* slot : {&reset_reply, &fault_reset_reply, &stop_reply})
+      slot->offer(r.command_id(), r.ok(), r.message().to_string());
   });
 
   sim::ResetWait reset_wait;
@@ -148,12 +162,31 @@ void run(ServiceContext& ctx, sim::OperatorParams& p) {
   msg::SessionCommand stop_command;
   ctx.ready(p.autostart > 0 ? "autostart task " + std::to_string(p.autostart) : "idle: waiting for a trial");
   std::string shown;
+  constexpr std::int64_t kFaultResetPeriod_ns = 2'000'000'000;  // a refused reset is asked again
+  std::int64_t last_fault_reset_ns = monotonic_ns() - kFaultResetPeriod_ns;
+  bool fault_reset_reported = true;
   while (!ctx.stop_requested()) {
     ctx.wait_for_stop(std::chrono::milliseconds(5));
     const std::int64_t now = monotonic_ns();
     if (sim::pedal_fill_in_due(now, last_pedal_ns.load(), runner.pedal_period_ns())) {  // no RobotState
       last_pedal_ns.store(now);
       write_pedal(idle_pedal, wall_clock_ns(), pedal_pressed.load());
+    }
+    // The robot in FAULT between trials (experiment-logger aborted the trial and starts no
+    // other): the simulated staff put the robot back at its start pose, as a lab's would
+    // put the tool back through the trocar (docs/sim-operator.md, "A FAULT").
+    if (robot_fault.load() && session_trial.load() == 0 && !reset_wait.waiting() &&
+        now - last_fault_reset_ns > kFaultResetPeriod_ns) {
+      last_fault_reset_ns = now;
+      msg::SessionCommand c = command(msg::COMMAND_SIM_RESET_ROBOT, "robot-driver", fault_reset_reply);
+      c.stamp_ns(wall_clock_ns());
+      command_writer.write(c);
+      fault_reset_reported = false;
+      ctx.log().warn("robot-driver is in FAULT with no trial running: asking it to reset the robot");
+    }
+    if (const auto r = fault_reset_reply.reply(); r && !fault_reset_reported) {
+      fault_reset_reported = true;
+      (r->ok ? ctx.log().info("robot-driver: {}", r->message) : ctx.log().warn("robot-driver: {}", r->message));
     }
     if (reset_wanted.exchange(false)) {
       msg::SessionCommand c = command(msg::COMMAND_SIM_RESET_ROBOT, "robot-driver", reset_reply);

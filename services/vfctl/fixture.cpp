@@ -145,7 +145,8 @@ void add_fixture(CLI::App& app, Command& chosen) {
   robot->require_subcommand(1);
   auto* reset = robot->add_subcommand("reset",
                                       "robot-driver puts the robot back at its start pose, at rest");
-  reset->footer("Refused unless the driver is idle (pedal released).");
+  reset->footer("Refused unless the driver is idle, or in FAULT with the pedal released (the simulation's way out "
+                "of a fault that moved the tool out of the trocar).");
   reset->callback([&chosen] {
     chosen = [](Console& console) {
       msg::SessionCommand c;

@@ -154,5 +154,29 @@ TEST(Calibration, RecorderDropsTheSettleTimeAndTakesThePercentile) {
   EXPECT_NEAR(r.result()[5], 4.5, 1e-12);  // median of 0..9 repeated
 }
 
+// held_fraction: the share of the window at which gamma's channels were, on average, at
+// least half of the way from rest to MVC; channels outside the mask or without a span do
+// not count.
+TEST(Calibration, RecorderTellsHowMuchOfTheWindowTheContractionWasHeld) {
+  CalibrationParams p;
+  p.settle_s = 0;
+  CalibrationRecorder r;
+  EXPECT_EQ(r.held_fraction(ChannelVector::Zero(), ChannelVector::Constant(10), 0xFF), 0.0);  // nothing recorded
+  r.start(CalibrationRecorder::Kind::kMvc, 0.5, 200, p);  // 100 samples
+  for (int i = 0; i < 100; ++i) {
+    ChannelVector v = ChannelVector::Constant(i < 70 ? 2.0 : 20.0);  // held for the last 30
+    v[7] = 100.0;                                                    // outside the mask: ignored
+    v[6] = i < 40 ? 2.0 : 20.0;                                      // one channel began earlier
+    r.add(v);
+  }
+  const ChannelVector rest = ChannelVector::Constant(2.0), mvc = ChannelVector::Constant(20.0);
+  EXPECT_DOUBLE_EQ(r.held_fraction(rest, mvc, 0x7F), 0.30);  // 40..69: channel 6 alone, 1/7 < 0.5
+  EXPECT_DOUBLE_EQ(r.held_fraction(rest, mvc, 0x40), 0.60);  // channel 6 alone
+  EXPECT_DOUBLE_EQ(r.held_fraction(rest, mvc, 0x80), 1.00);  // channel 7: far above its MVC
+  // Exactly half of the way counts as held; no channel with mvc > rest: nothing is.
+  EXPECT_DOUBLE_EQ(r.held_fraction(ChannelVector::Constant(2.0), ChannelVector::Constant(38.0), 0x3F), 0.30);
+  EXPECT_EQ(r.held_fraction(mvc, rest, 0xFF), 0.0);
+}
+
 }  // namespace
 }  // namespace avf::emg

@@ -6,3 +6,7 @@ target_link_libraries(avf_logger_tests PRIVATE avf_logger GTest::gtest_main avf_
 target_compile_definitions(avf_logger_tests PRIVATE AVF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(avf_logger_tests PROPERTIES LABELS unit TIMEOUT 120)
 
+# The logger's resident memory over trials of several lengths (docs/logger.md, "Memory of
+# the trial stop"): a benchmark, run by hand, not a test.
+add_executable(bench_logger_trial_memory bench_trial_memory.cpp)
+target_link_libraries(bench_logger_trial_memory PRIVATE avf_logger avf_warnings)

@@ -217,5 +217,95 @@ TEST(SequenceTracker, AnOutageThatBeganBetweenTrialsIsNoGap) {
   EXPECT_EQ(g->count, 300u);
 }
 
+// robot-driver restarted (issue 15, fault matrix, real time, "SIGKILL robot-driver"): the
+// tick that FixtureCommand's and FixtureState's seq follow starts again at 0 while their
+// publisher, fixture-controller, lives on as the same writer. The new numbering is a new
+// stream whose losses count by seq, not a run of samples "out of order".
+TEST(SequenceTracker, ASeqStartingAgainFromTheSameWriterIsANewStreamWithItsOwnGaps) {
+  SequenceTracker t(1);
+  feed(t, 1, 30'000, 31'999, 0, 1.0);  // last sample at 1999 ms
+  // The driver is down for 0.7 s; its new tick starts at 0, the controller answers from tick 3.
+  const auto o = t.observe(0, 1, 3, 2700 * kMs, 0, kTrial);
+  EXPECT_FALSE(o.gap);
+  ASSERT_TRUE(o.seq_restart);
+  EXPECT_EQ(o.seq_restart->last_seq, 31'999u);
+  EXPECT_EQ(o.seq_restart->first_seq, 3u);
+  EXPECT_EQ(o.seq_restart->silent_ns, 701 * kMs);
+  EXPECT_NE(o.seq_restart->detail.find("seq went back from 31999 to 3 on the same writer, 0.701 s after"),
+            std::string::npos)
+      << o.seq_restart->detail;
+  EXPECT_EQ(t.counts(0).seq_restarts, 1u);
+  feed(t, 1, 4, 100, 2701, 1.0);
+  const auto g = t.observe(0, 1, 105, 2802 * kMs, 0, kTrial).gap;  // 101..104 lost in transit
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->reason, GapReason::kSequence);
+  EXPECT_EQ(g->from_seq, 101u);
+  EXPECT_EQ(g->count, 4u);
+  EXPECT_EQ(t.counts(0).out_of_order, 0u);
+  EXPECT_EQ(t.counts(0).missing, 4u);
+  // A late sample close below the newest is still out of order, not a new numbering.
+  EXPECT_FALSE(t.observe(0, 1, 102, 2803 * kMs, 0, kTrial).gap);
+  EXPECT_EQ(t.counts(0).out_of_order, 1u);
+  EXPECT_FALSE(t.observe(0, 1, 106, 2804 * kMs, 0, kTrial).gap);
+  EXPECT_EQ(t.counts(0).missing, 4u);
+  EXPECT_EQ(t.counts(0).seq_restarts, 1u);
+  EXPECT_EQ(t.take_dirty().back().last_seq, 106u);  // seq_state follows the new numbering
+}
+
+// The same while the logger was down: far below the restored seq is not re-sent history
+// (a duplicate) but a new numbering; the history within the window still is.
+TEST(SequenceTracker, ANewNumberingWhileTheLoggerWasDownIsNotADuplicate) {
+  SequenceTracker t(1);
+  t.restore(0, 4, 50'000, 10'000 * kMs);
+  EXPECT_TRUE(t.observe(0, 4, 49'500, 10'100 * kMs, 0, kTrial).duplicate);
+  const auto o = t.observe(0, 4, 12, 10'200 * kMs, 0, kTrial);
+  EXPECT_FALSE(o.duplicate);
+  EXPECT_FALSE(o.gap);
+  ASSERT_TRUE(o.seq_restart);
+  EXPECT_NE(o.seq_restart->detail.find("while the logger was down"), std::string::npos) << o.seq_restart->detail;
+  EXPECT_FALSE(t.observe(0, 4, 13, 10'201 * kMs, 0, kTrial).duplicate);
+  const auto g = t.observe(0, 4, 20, 10'202 * kMs, 0, kTrial).gap;
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->reason, GapReason::kSequence);
+  EXPECT_EQ(g->count, 6u);
+  EXPECT_EQ(t.counts(0).received, 3u);
+  EXPECT_EQ(t.counts(0).duplicates, 1u);
+}
+
+// sim-operator's pedal (issue 15, fault matrix, lockstep, "SIGKILL sim-operator": an
+// estimate of 51 190 810 457 samples): its pedals carry the driver's stamp (simulated time
+// from 0) except the keep-alive ones, stamped with the wall clock, and the restarted
+// publisher's first pedal is such a keep-alive. Stamps of two clocks say nothing about the
+// silence: the estimate then comes from the reception times.
+TEST(SequenceTracker, StampsOfAnotherClockDoNotMakeTheEstimate) {
+  constexpr std::int64_t kWall = 1'781'000'000'000'000'000;  // a wall clock in 2026 [ns]
+  constexpr std::int64_t kSim = 10'000'000'000;              // simulated time 10 s
+  SequenceTracker t(1);
+  for (std::uint64_t k = 0; k < 100; ++k) {  // 20 Hz, stamped in simulated time
+    const auto step = static_cast<std::int64_t>(k) * 50 * kMs;
+    ASSERT_FALSE(t.observe(0, 1, k, kWall + step, kSim + step, kTrial).gap);
+  }
+  EXPECT_FALSE(t.writer_lost(0, 1, kWall + 8000 * kMs, kTrial));
+  // 6 s of silence; the new writer's first sample stamped with the wall clock.
+  const std::int64_t first = kWall + 4950 * kMs + 6000 * kMs;
+  const auto g = t.observe(0, 2, 0, first, first, kTrial).gap;
+  ASSERT_TRUE(g);
+  EXPECT_TRUE(g->estimated);
+  EXPECT_EQ(g->count, 119u) << g->detail;  // 20 Hz over 6 s of reception times
+  EXPECT_NE(g->detail.find("20.0 Hz (by reception times: the stamps are not of one clock)"), std::string::npos)
+      << g->detail;
+  // A lost writer whose own stamps switched clock (its last one a keep-alive on the wall
+  // clock): its rate by those stamps would be ~0 and hide the outage.
+  SequenceTracker u(1);
+  for (std::uint64_t k = 0; k < 100; ++k) {
+    const auto step = static_cast<std::int64_t>(k) * 50 * kMs;
+    u.observe(0, 1, k, kWall + step, k == 99 ? kWall + step : kSim + step, kTrial);
+  }
+  u.writer_lost(0, 1, kWall + 8000 * kMs, kTrial);
+  const auto h = u.observe(0, 2, 0, first, first + 1, kTrial).gap;
+  ASSERT_TRUE(h);
+  EXPECT_EQ(h->count, 119u) << h->detail;
+}
+
 }  // namespace
 }  // namespace avf::logger

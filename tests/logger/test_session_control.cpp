@@ -34,6 +34,45 @@ TEST(SessionControl, CommandsReachTheCore) {
   EXPECT_FALSE(r.ok) << "stopping no session is refused by the core";
 }
 
+// The soak's FAULT that never cleared: trials went on being recorded "completed" with
+// metrics. A trial whose robot enters FAULT is aborted with the reason, and none starts
+// while the robot is in FAULT.
+TEST(SessionControl, ARobotFaultAbortsTheTrialAndRefusesTheNext) {
+  test::ScratchDir d;
+  SessionLogger core(test::options(d), test::test_tables());
+  const auto ref = test::straight();
+  RobotFaultWatch fault;
+  ASSERT_TRUE(apply(core, {Kind::kSessionStart, "s1", {}}, ref, &fault).ok);
+  ASSERT_TRUE(apply(core, {Kind::kTrialStart, "", {"P01", 1, "vf"}}, ref, &fault).ok);
+  std::uint64_t tick = 0;
+  fault.observe(false, 100);
+  EXPECT_FALSE(fault.take_entry(tick));
+  fault.observe(true, 101);
+  fault.observe(true, 102);  // still the same FAULT
+  ASSERT_TRUE(fault.take_entry(tick));
+  EXPECT_EQ(tick, 101u);
+  EXPECT_FALSE(fault.take_entry(tick));
+  const auto r = abort_trial_for_fault(core, tick, ref);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_TRUE(r->ok) << r->message;
+  EXPECT_NE(r->message.find("aborted: robot-driver entered FAULT at tick 101"), std::string::npos) << r->message;
+  EXPECT_FALSE(core.status().trial_active);
+  EXPECT_FALSE(abort_trial_for_fault(core, tick, ref).has_value());  // no trial: nothing to abort
+  const auto refused = apply(core, {Kind::kTrialStart, "", {"P01", 1, "vf"}}, ref, &fault);
+  EXPECT_FALSE(refused.ok);
+  EXPECT_NE(refused.message.find("robot-driver is in FAULT (since tick 101"), std::string::npos) << refused.message;
+  fault.observe(false, 5000);  // cleared (a reset)
+  EXPECT_TRUE(apply(core, {Kind::kTrialStart, "", {"P01", 1, "vf"}}, ref, &fault).ok);
+  const auto db = core.status().database;
+  ASSERT_TRUE(apply(core, {Kind::kTrialStop, "completed", {}}, ref, &fault).ok);
+  core.flush();
+  EXPECT_EQ(test::count(db, "SELECT COUNT(*) FROM trials WHERE outcome = 'aborted' AND "
+                            "json_extract(summary, '$.abort_reason') LIKE 'robot-driver entered FAULT at tick 101%'"),
+            1);
+  EXPECT_EQ(test::count(db, "SELECT COUNT(*) FROM trials WHERE outcome = 'completed'"), 1);
+  EXPECT_EQ(test::count(db, "SELECT COUNT(*) FROM events WHERE kind = 'trial_stop' AND detail LIKE 'aborted: robot-driver%'"), 1);
+}
+
 TEST(SessionControl, StatusLine) {
   SessionStatus s;
   WriterStats st;
@@ -72,6 +111,16 @@ TEST(SessionControl, CountersNameTheControlStreamsOnly) {
   EXPECT_EQ(c.count("heartbeat_received"), 0u);
   EXPECT_EQ(c.count("fixture_command_received"), 0u);  // no such table here
   EXPECT_EQ(c.at("trial_id"), 7u);
+}
+
+// The heartbeat says how many writers the logger saw and then lost (a killed publisher).
+TEST(SessionControl, CountersIncludeTheWritersLost) {
+  WriterStats st;
+  st.total.writers_lost = 3;
+  std::map<std::string, std::uint64_t> c;
+  for (const auto& [name, value] : counters(st, {}, 0)) c[name] = value;
+  ASSERT_EQ(c.count("writers_lost_total"), 1u);
+  EXPECT_EQ(c.at("writers_lost_total"), 3u);
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 
 #include <chrono>
 #include <fstream>
+#include <map>
+#include <set>
 
 #include "avf/logger/session_logger.hpp"
 #include "logger_test_util.hpp"
@@ -327,6 +329,109 @@ TEST(SessionLogger, BrokenStateFileIsReportedAndIgnored) {
   SessionLogger log(o, test_tables());
   EXPECT_NE(log.resume_note().find("missing"), std::string::npos) << log.resume_note();
   EXPECT_TRUE(log.status().session_id.empty());
+}
+
+// tests/lab/fault_matrix.py's count of the samples missing by seq: per writer, a new part
+// where the seq falls more than 1000 below the one before, and per part its span less the
+// distinct seqs received.
+std::int64_t missing_by_seq(const std::filesystem::path& db, const std::string& table, int trial) {
+  Connection c(db, Connection::Mode::kReadOnly);
+  Statement st(c, "SELECT writer, seq FROM " + table + " WHERE trial = ? ORDER BY id");
+  st.bind(1, std::int64_t{trial});
+  std::map<std::pair<std::int64_t, int>, std::set<std::int64_t>> parts;
+  std::map<std::int64_t, std::int64_t> last;
+  std::map<std::int64_t, int> part;
+  while (st.step()) {
+    const auto w = st.integer(0), s = st.integer(1);
+    if (last.count(w) != 0 && s < last[w] - 1000) ++part[w];
+    last[w] = s;
+    parts[{w, part[w]}].insert(s);
+  }
+  std::int64_t missing = 0;
+  for (const auto& [key, seqs] : parts) missing += (*seqs.rbegin() - *seqs.begin() + 1) - static_cast<std::int64_t>(seqs.size());
+  return missing;
+}
+
+// robot-driver restarted during a trial: the tick numbering of a living writer starts
+// again. Every sample missing by seq, before and after, is in a gap row.
+TEST(SessionLogger, ATickNumberingThatStartsAgainKeepsEveryLossInAGapRow) {
+  ScratchDir d;
+  SessionLogger log(options(d), test_tables());
+  ASSERT_TRUE(log.start_trial({"s1", 1, "vf"}).ok);
+  const std::int64_t t0 = wall_ns();  // received during the trial (its events are the trial's by time)
+  auto push = [&](int from, int to, std::int64_t at_ns) {
+    for (int i = from; i <= to; ++i) log.push(robot_row_of(i, 42, at_ns + std::int64_t{i - from} * 1'000'000));
+  };
+  push(30'000, 30'499, t0);
+  push(30'510, 31'999, t0 + 510'000'000);  // 10 lost before the restart
+  push(3, 100, t0 + 2'700'000'000);        // the driver's new tick
+  push(105, 2'000, t0 + 2'802'000'000);    // 4 lost after it
+  const auto r = log.stop_trial("completed", straight());
+  ASSERT_TRUE(r.ok) << r.message;
+  const auto db = log.status().database;
+  EXPECT_EQ(missing_by_seq(db, "robot_state", 1), 14);
+  EXPECT_EQ(count(db, "SELECT COALESCE(SUM(count), 0) FROM gaps WHERE trial = 1 AND table_name = 'robot_state'"), 14);
+  // The restart is recorded: an event with the seqs either side and the silence, the
+  // trial summary's count, the stop's reply, the heartbeat's counter.
+  EXPECT_EQ(count(db, "SELECT COUNT(*) FROM events WHERE kind = 'seq_restart' AND table_name = 'robot_state' "
+                      "AND abs(value - 0.701) < 1e-6 AND detail LIKE 'writer 42: seq went back from 31999 to 3 on the "
+                      "same writer, 0.701 s after its previous sample: its numbering started again%'"),
+            1);
+  Connection c(db, Connection::Mode::kReadOnly);
+  const auto summary = nlohmann::json::parse(c.scalar_text("SELECT summary FROM trials WHERE id = 1"));
+  EXPECT_EQ(summary["topics"]["robot_state"]["seq_restarts"], 1);
+  EXPECT_EQ(summary["topics"]["robot_state"]["missing"], 14);
+  EXPECT_NE(r.message.find("; seq started again: robot_state 1"), std::string::npos) << r.message;
+  EXPECT_EQ(log.stats().total.seq_restarts, 1u);
+  EXPECT_EQ(log.stats().total.out_of_order, 0u);
+}
+
+// The trial stop reads the trial's robot states for its metrics (issue 15, the soak: the
+// logger's RSS grew in steps at trial stops): into a buffer of exactly the trial's size.
+TEST(SessionLogger, TheTrialSamplesAreReadIntoABufferOfTheTrialsSize) {
+  ScratchDir d;
+  SessionDatabase db(d.path() / "m.sqlite", "m", test_tables(), 0);
+  auto trial_of = [&db](int rows) {
+    db.begin();
+    const auto id = db.start_trial({0, "m", "s1", 1, "vf", 0, std::nullopt, ""});
+    for (int i = 0; i < rows; ++i) {
+      Row r = robot_row(i);
+      r.trial = static_cast<std::uint32_t>(id);
+      db.insert_row(r);
+    }
+    db.commit();
+    return id;
+  };
+  const auto first = trial_of(10'000), shorter = trial_of(6'000);
+  std::vector<TrialSample> v;
+  db.robot_samples(first, v);
+  EXPECT_EQ(v.size(), 10'000u);
+  EXPECT_EQ(v.capacity(), v.size());
+  const auto* storage = v.data();
+  db.robot_samples(shorter, v);  // a shorter trial: the same storage
+  EXPECT_EQ(v.size(), 6'000u);
+  EXPECT_EQ(v.capacity(), 10'000u);
+  EXPECT_EQ(v.data(), storage);
+}
+
+// Over trials of the session, the trial stop's memory is the longest trial's, held and
+// reused: 72 B per robot state (TrialSample) + 8 B (its tracking error).
+TEST(SessionLogger, TheTrialStopsMemoryIsTheLongestTrialsAndReused) {
+  ScratchDir d;
+  SessionLogger log(options(d), test_tables());
+  std::int64_t seq = 0;
+  std::vector<std::size_t> held;
+  for (const int rows : {3'000, 5'000, 4'000, 5'000}) {
+    ASSERT_TRUE(log.start_trial({"s1", 1, "vf"}).ok);
+    for (int i = 0; i < rows; ++i) log.push(robot_row(seq++));
+    const auto r = log.stop_trial("completed", straight());
+    ASSERT_TRUE(r.ok) << r.message;
+    held.push_back(log.stats().trial_buffer_bytes);
+  }
+  constexpr std::size_t kPerSample = sizeof(TrialSample) + sizeof(double);
+  EXPECT_EQ(kPerSample, 80u);
+  EXPECT_EQ(held, (std::vector<std::size_t>{3'000 * kPerSample, 5'000 * kPerSample, 5'000 * kPerSample,
+                                            5'000 * kPerSample}));
 }
 
 }  // namespace

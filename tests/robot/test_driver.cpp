@@ -83,6 +83,12 @@ struct DriverTest : ::testing::Test {
     }
   }
   Eigen::Vector3d applied() const { return driver.snapshot().applied_f_ve; }
+  // The plant at its pose with only joint `j` (0-based) moving at `speed`: a fault injected.
+  void spin_joint(int j, double speed) {
+    VectorJ qd = VectorJ::Zero();
+    qd(j) = speed;
+    plant.reset(plant.state().q, qd);
+  }
 };
 
 TEST_F(DriverTest, StartsOnlyWithTheToolInTheTrocar) {
@@ -205,9 +211,7 @@ TEST_F(DriverTest, TooFastAJointIsAFaultWithGravityAndDampingOnly) {
   ticks(10, &f);
   // Inject a wrist-roll speed of 3 rad/s (limit 2.3 rad/s): the tool turns about its own
   // axis and stays in the trocar.
-  VectorJ qd = VectorJ::Zero();
-  qd(6) = 3.0;
-  plant.reset(plant.state().q, qd);
+  spin_joint(6, 3.0);
   ticks(1, &f);
   EXPECT_EQ(driver.mode(), DriverMode::kFault);
   EXPECT_EQ(driver.counters().fault_entries, 1u);
@@ -236,13 +240,47 @@ TEST_F(DriverTest, AFaultThatMovedTheToolOutOfTheTrocarDoesNotClear) {
   params.fault_clear_s = 0.1;
   start();
   // Joint 1 at 3 rad/s (limit 1.7): the arm swings the tool sideways before it stops.
-  VectorJ qd = VectorJ::Zero();
-  qd(0) = 3.0;
-  plant.reset(plant.state().q, qd);
+  spin_joint(0, 3.0);
   ticks(1000, nullptr, false);
   EXPECT_EQ(driver.mode(), DriverMode::kFault);
   EXPECT_GT(driver.trocar_miss(driver.trocar_point()), params.trocar_max_start_error);
   EXPECT_LT(driver.kinematics().qd.cwiseAbs().maxCoeff(), 0.01);
+  EXPECT_EQ(driver.counters().fault_entries, 1u);
+  EXPECT_EQ(backend.non_finite_writes, 0);
+}
+
+// The soak's stuck FAULT: the tool out of the trocar, so the fault never clears by itself.
+// The cause is recorded (which joint, how fast, its limit), a restart is refused while the
+// enable is held, and after a reposition of the simulated robot it clears to IDLE and the
+// robot is usable again.
+TEST_F(DriverTest, AStuckFaultNamesItsCauseAndASimulatedRestartClearsIt) {
+  params.fault_clear_s = 0.1;
+  start();
+  EXPECT_EQ(driver.fault_cause().kind, FaultCause::Kind::kNone);
+  spin_joint(0, 3.0);
+  ticks(1000, nullptr, true);
+  ASSERT_EQ(driver.mode(), DriverMode::kFault);
+  const FaultCause& c = driver.fault_cause();
+  EXPECT_EQ(c.kind, FaultCause::Kind::kJointVelocity);
+  EXPECT_EQ(c.joint, 0);
+  EXPECT_EQ(c.tick, 0u);  // the first tick saw it
+  EXPECT_NEAR(c.value, 3.0, 0.05);
+  EXPECT_GT(c.limit, 0.0);
+  EXPECT_LT(c.limit, std::abs(c.value));
+  EXPECT_EQ(driver.restart(), "the driver is in FAULT and the enable is pressed: release it first");
+  ticks(200, nullptr, false);
+  ASSERT_EQ(driver.mode(), DriverMode::kFault);  // released, at rest, but out of the trocar
+  EXPECT_EQ(driver.counters().fault_clears, 0u);
+  plant.reposition();
+  ASSERT_EQ(driver.restart(), "");
+  EXPECT_EQ(driver.mode(), DriverMode::kIdle);
+  EXPECT_EQ(driver.counters().fault_clears, 1u);
+  EXPECT_LT(driver.trocar_miss(driver.trocar_point()), 0.1 * params.trocar_max_start_error);
+  const Eigen::Vector3d f(1.0, 0.0, 0.0);
+  ticks(300, &f, true);
+  EXPECT_EQ(driver.mode(), DriverMode::kActive);
+  EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12);
+  EXPECT_LT(driver.snapshot().trocar_error.norm(), 0.002);
   EXPECT_EQ(driver.counters().fault_entries, 1u);
   EXPECT_EQ(backend.non_finite_writes, 0);
 }
@@ -255,9 +293,7 @@ TEST_F(DriverTest, NoTorqueJumpsNotEvenIntoAFault) {
   start();
   const Eigen::Vector3d f(1.0, 0.0, 0.0);
   ticks(50, &f);
-  VectorJ qd = VectorJ::Zero();
-  qd(0) = 3.0;  // joint 1, limit 1.7 rad/s
-  plant.reset(plant.state().q, qd);
+  spin_joint(0, 3.0);  // joint 1, limit 1.7 rad/s
   ticks(1000, &f, false);
   EXPECT_EQ(driver.counters().fault_entries, 1u);
   EXPECT_GT(driver.counters().torque_rate_limited, 0u);

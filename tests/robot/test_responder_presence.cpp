@@ -124,6 +124,40 @@ TEST(ResponderPresence, ANewWriterBesideTheDeadOneRestoresTheFullWait) {
   EXPECT_EQ(r.begin_tick(1, 3), kGone);
 }
 
+// A stopped or killed peer: its writer's liveliness lapses (alive 1 -> 0) while it is
+// still matched (the participant lease runs on). Gone at once, also in the middle of a
+// wait; a slow peer that keeps its liveliness keeps the full wait however late it is.
+TEST(ResponderPresence, ALapsedLivelinessIsGoneAtOnceAndItsReturnRestoresTheFullWait) {
+  ResponderPresence r = make(1000);  // timeouts alone would take 1000 full waits
+  std::uint32_t events = 0;
+  r.observe_alive(0);  // matched before its first assertion: not a lapse
+  EXPECT_EQ(r.begin_tick(1, events), kFull);
+  EXPECT_FALSE(r.gone());
+  r.end_tick(true, ++events);
+  EXPECT_FALSE(r.observe_alive(1));
+  for (int k = 0; k < 5; ++k) {  // slow, silent, but alive: the full wait every tick
+    EXPECT_EQ(r.begin_tick(1, events), kFull);
+    EXPECT_FALSE(r.observe_alive(1));
+    r.end_tick(false, events);
+  }
+  EXPECT_EQ(r.begin_tick(1, events), kFull);
+  EXPECT_TRUE(r.observe_alive(0));  // mid-wait: the lease ran out
+  EXPECT_EQ(r.state(), ResponderPresence::State::kLapsed);
+  EXPECT_EQ(r.wait_ns(), kGone);     // the wait in progress ends now
+  r.end_tick(false, events);
+  // The watchdog's 20 ticks then cost the one wait until the lapse and 19 short ones.
+  std::int64_t waited = 0;
+  for (int k = 0; k < 19; ++k) {
+    r.observe_alive(0);
+    waited += r.begin_tick(1, events);
+    r.end_tick(false, events);
+  }
+  EXPECT_EQ(waited, 19 * kGone);
+  EXPECT_EQ(r.gone_entries(), 1u);
+  EXPECT_FALSE(r.observe_alive(1));  // SIGCONT: liveliness back
+  EXPECT_EQ(r.begin_tick(1, events), kFull);
+}
+
 // Real time: robot-driver gives both waits the same value, so nothing changes.
 TEST(ResponderPresence, EqualWaitsMakeItInert) {
   ResponderPresence r;
@@ -138,6 +172,7 @@ TEST(ResponderPresence, StatesHaveNames) {
   EXPECT_STREQ(to_string(ResponderPresence::State::kPresent), "present");
   EXPECT_STREQ(to_string(ResponderPresence::State::kUnmatched), "unmatched");
   EXPECT_STREQ(to_string(ResponderPresence::State::kSilent), "silent");
+  EXPECT_STREQ(to_string(ResponderPresence::State::kLapsed), "lapsed");
 }
 
 TEST(ResponderPresenceDeathTest, ABadConfigurationIsABrokenInvariant) {

@@ -155,9 +155,9 @@ TEST(RobotAllocation, TheControlThreadsInputRulesAllocateNothing) {
     const PedalSample ps{.pressed = seq % 100 < 50, .received_ns = avf::monotonic_ns(), .stamp_ns = 0};
     d.act(inputs.command_input(cmd), pedal.update(&ps, d.snapshot().stamp_ns, avf::monotonic_ns()));
     if (seq % 60 == 59) reset.request(seq);
-    reset.perform_pending(true, d.mode(), [&] {
+    reset.perform_pending(true, d.mode(), d.snapshot().enabled, [&] {
       plant.reposition();
-      return d.restart().empty();
+      return d.restart();
     });
     mode.publish(d.mode());
   };

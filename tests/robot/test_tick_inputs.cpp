@@ -2,6 +2,7 @@
 // and a producer thread for the waits.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <thread>
 
@@ -176,6 +177,56 @@ TEST(TickInputs, WaitWithADeadlinePerInputEndsAtTheLastDeadlineOfWhatIsMissing) 
   EXPECT_EQ(in.missed_inputs(), kMissedCommand | kMissedHandWrench);
   EXPECT_GE(took, 3 * kMs);
   EXPECT_LT(took, 500 * kMs);
+}
+
+}  // namespace
+}  // namespace avf::robot
+
+namespace avf::robot {
+namespace {
+
+// wait_watching: a command peer whose liveliness lapses in the middle of a long (lockstep)
+// wait ends it at the next slice, not at its 10 s timeout; the wrench, from a live peer,
+// is still taken.
+TEST(TickInputs, AWaitWatchingLivelinessEndsWhenTheCommandPeerLapses) {
+  Mailbox<FixtureCommandSample> commands;
+  Mailbox<HandWrenchSample> wrenches;
+  FixtureCommandSample c;
+  HandWrenchSample w;
+  ResponderPresence command_peer, wrench_peer;
+  const ResponderPresenceParams params{.full_wait_ns = 10'000 * kMs, .gone_wait_ns = 1 * kMs, .timeouts_to_gone = 2};
+  command_peer.configure(params);
+  wrench_peer.configure(params);
+  std::atomic<std::size_t> command_alive{1};
+  command_peer.observe_alive(1);
+  wrench_peer.observe_alive(1);
+  TickInputs in;
+  in.begin(5, true);
+  wrenches.put(wrench(5));
+  const std::int64_t t0 = monotonic_ns();
+  command_peer.begin_tick(1, commands.events());
+  wrench_peer.begin_tick(1, wrenches.events());
+  std::thread stopper([&] {  // the peer's process is stopped: its lease runs out after 30 ms
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    command_alive.store(0);
+  });
+  int looks = 0;
+  in.wait_watching(commands, c, wrenches, w, t0, command_peer, wrench_peer,
+                   [&] {
+                     ++looks;
+                     return command_alive.load();
+                   },
+                   [] { return std::size_t{1}; }, 5 * kMs);
+  const std::int64_t took = monotonic_ns() - t0;
+  stopper.join();
+  EXPECT_EQ(command_peer.state(), ResponderPresence::State::kLapsed);
+  EXPECT_FALSE(wrench_peer.gone());
+  EXPECT_FALSE(in.have_command());
+  EXPECT_TRUE(in.have_wrench());
+  EXPECT_EQ(in.missed_inputs(), kMissedCommand);
+  EXPECT_GE(looks, 2);             // looked between slices, before and after the lapse
+  EXPECT_GE(took, 25 * kMs);
+  EXPECT_LT(took, 5'000 * kMs);    // not the 10 s timeout
 }
 
 }  // namespace

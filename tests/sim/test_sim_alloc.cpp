@@ -55,13 +55,14 @@ TEST(SimAllocation, TheTrialRunnerAllocatesOnlyWhenATaskStarts) {
   runner.update(tick, due);  // the start: plans (allocates)
   plant.step(runner.output().force);
   tick.request = nullptr;
+  const MvcPrompt prompt{1, true, 0.2, 0.5};  // a calibration during the trial
   long allocations = 0;
   int ticks = 0;
   {
     test::AllocationCounter counter;
     for (; ticks < 90000 && due.completed_task == 0; ++ticks) {
       tick.state = plant.sense();
-      tick.mvc_s = ticks == 100 ? 0.5 : 0.0;
+      tick.prompt = ticks == 100 ? &prompt : nullptr;
       runner.update(tick, due);
       plant.step(runner.output().force);
     }

@@ -3,6 +3,7 @@
 // waits of the main thread (the reset's answer, the trial stop's retries).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "avf/sim/trial_runner.hpp"
@@ -46,11 +47,12 @@ struct Rig {
     plant.v.setZero();
     ++pose_resets;
   }
-  const TrialTickOutput& step(const TrialRequest* request = nullptr, double mvc_s = 0, bool reset_failed = false) {
+  const TrialTickOutput& step(const TrialRequest* request = nullptr, const MvcPrompt* prompt = nullptr,
+                              bool reset_failed = false) {
     tick.state = plant.sense();
     tick.pose_resets = pose_resets;
     tick.request = request;
-    tick.mvc_s = mvc_s;
+    tick.prompt = prompt;
     tick.reset_failed = reset_failed;
     runner.update(tick, out);
     plant.step(runner.output().force);
@@ -84,11 +86,11 @@ TEST(TrialRunner, WithResetTheTaskStartsSettleSecondsOfSimulatedTimeAfterTheRese
 
 TEST(TrialRunner, WithoutAnAnswerToTheResetTheTaskStartsWhereTheToolIs) {
   Rig rig(params());
-  rig.step(&kTask1, 0, true);  // a failure on the request's own tick belongs to an older reset
+  rig.step(&kTask1, nullptr, true);  // a failure on the request's own tick belongs to an older reset
   EXPECT_EQ(rig.runner.starting(), TrialRunner::Start::kAwaitReset);
   rig.step();
   EXPECT_FALSE(rig.runner.surgeon().running());
-  rig.step(nullptr, 0, true);
+  rig.step(nullptr, nullptr, true);
   EXPECT_TRUE(rig.runner.surgeon().running());
   EXPECT_EQ(rig.runner.starting(), TrialRunner::Start::kNone);
 }
@@ -108,11 +110,15 @@ TEST(TrialRunner, WithoutResetTheTaskStartsOnTheRequestsTickAndAStopStopsIt) {
   EXPECT_FALSE(rig.runner.surgeon().running());
 }
 
+// The prompt of a recording without lead-in whose end is never heard (an estimator that
+// died): the recording plus 1.5 s of simulated time, as the contraction lasted when it
+// was sim-operator's own reading of vfctl's command.
 TEST(TrialRunner, TheMvcContractionLastsTheRecordingPlusOneAndAHalfSecondsOfSimulatedTime) {
   Rig rig(params());
   rig.step();
   const std::int64_t t0 = rig.plant.stamp_ns;
-  rig.step(nullptr, 2.0);
+  const MvcPrompt prompt{42, true, 0.0, 2.0};
+  rig.step(nullptr, &prompt);
   int full = 1;
   EXPECT_EQ(rig.runner.output().drive, DriveVector::Ones());
   EXPECT_EQ(rig.runner.output().co_contraction, 1.0);
@@ -125,6 +131,50 @@ TEST(TrialRunner, TheMvcContractionLastsTheRecordingPlusOneAndAHalfSecondsOfSimu
   EXPECT_EQ(full, 3500);  // stamps t0 .. t0 + 3.499 s
   EXPECT_LT(rig.runner.output().drive.maxCoeff(), 0.2);
   EXPECT_EQ(rig.plant.stamp_ns - 1'000'000, t0 + std::int64_t{3500} * 1'000'000);
+}
+
+// Counts the fully contracted ticks from now on (the current one included), stepping
+// with `at(k)` as the prompt of tick k, until the drive relaxes.
+template <class At>
+int contracted_ticks(Rig& rig, At at) {
+  int k = 0;
+  for (; k < 20000; ++k) {
+    rig.step(nullptr, at(k));
+    if (rig.runner.output().co_contraction != 1.0) return k;
+  }
+  return k;
+}
+
+TEST(TrialRunner, TheMvcContractionRunsFromThePromptsTickUntilTheRecordingEnds) {
+  Rig rig(params());
+  for (int k = 0; k < 10; ++k) rig.step();
+  EXPECT_LT(rig.runner.output().co_contraction, 0.2);
+  const MvcPrompt prompt{7, true, 0.5, 2.0}, ended{7, false, 0.5, 2.0};
+  // intent-estimator's end of the recording arrives 2.6 s later: the contraction ends there,
+  // on that tick, and not at the bound (0.5 + 2 + 1.5 s).
+  const int full = contracted_ticks(rig, [&](int k) { return k == 0 ? &prompt : k == 2600 ? &ended : nullptr; });
+  EXPECT_EQ(full, 2600);
+  EXPECT_LT(rig.runner.output().drive.maxCoeff(), 0.2);
+}
+
+TEST(TrialRunner, WithoutItsEndTheContractionStopsLeadInWindowAndOverrunAfterThePrompt) {
+  Rig rig(params());
+  rig.step();
+  const MvcPrompt prompt{7, true, 0.5, 2.0};
+  const int full = contracted_ticks(rig, [&](int k) { return k == 0 ? &prompt : nullptr; });
+  EXPECT_EQ(full, static_cast<int>(std::lround((0.5 + 2.0 + TrialRunner::kMvcOverrun_s) * 1000)));
+}
+
+TEST(TrialRunner, APromptTakenAgainActsOnceAndARestPromptRelaxes) {
+  Rig rig(params());
+  rig.step();
+  const MvcPrompt first{7, true, 0.0, 1.0}, second{8, true, 0.0, 1.0}, rest{9, false, 0.5, 1.0};
+  // The same prompt again 1 s later (a repeated delivery) does not restart the bound ...
+  int full = contracted_ticks(rig, [&](int k) { return k == 0 || k == 1000 ? &first : nullptr; });
+  EXPECT_EQ(full, 2500);
+  // ... a new recording's does; a rest recording's prompt relaxes at once.
+  full = contracted_ticks(rig, [&](int k) { return k == 0 ? &second : k == 300 ? &rest : nullptr; });
+  EXPECT_EQ(full, 300);
 }
 
 TEST(TrialRunner, DriveEveryDrivePeriodPedalOnChangeAndEveryPedalPeriodOfSimulatedTime) {

@@ -71,6 +71,16 @@ add_test(NAME logger_outages
 set_tests_properties(logger_outages PROPERTIES LABELS wiring TIMEOUT 180
   ENVIRONMENT "AVF_DOMAIN_ID=156;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
 
+# A stopped reader of RobotState (path-server, SIGSTOP 2 s) during a lockstep trial: the
+# logger's record of the control topics stays true (every sample missing by seq in a gap
+# row). By hand, STOPPED=experiment-logger and CONTROL_RELIABLE=2000 show the loss of a
+# logger that does not drain its socket and what a reliable control writer repairs
+# (docs/logger.md, "Losses while another process is stopped").
+add_test(NAME logger_stopped_reader
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/logger_stopped_reader_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(logger_stopped_reader PROPERTIES LABELS wiring TIMEOUT 180 ENVIRONMENT "AVF_DOMAIN_ID=186")
+
 # robot-driver through real processes: lockstep = real time, watchdog, rejected commands.
 add_executable(driver_responder driver_responder.cpp)
 target_link_libraries(driver_responder PRIVATE avf_dds avf_warnings)
@@ -86,6 +96,23 @@ add_test(NAME robot_driver_lockstep_watchdog
           $<TARGET_FILE:driver_responder> ${PROJECT_SOURCE_DIR})
 set_tests_properties(robot_driver_lockstep_watchdog PROPERTIES LABELS wiring TIMEOUT 180
   ENVIRONMENT "AVF_DOMAIN_ID=155")
+# The same with the simulated lab's 1 s lockstep wait, for a SIGKILL and for a SIGSTOP:
+# the responder's writer liveliness (0.3 s lease) ends the wait, so SAFE comes within
+# 0.8 s of wall clock (0.53 s measured), before a SIGCONT or, mostly, a supervisor's
+# restart (0.64 s at the fastest seen); two full waits took 2.2 s.
+foreach(signal KILL STOP)
+  string(TOLOWER ${signal} lower)
+  add_test(NAME robot_driver_lockstep_watchdog_lab_${lower}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robot_driver_lockstep_watchdog_test.sh $<TARGET_FILE:avf-robot-driver>
+            $<TARGET_FILE:driver_responder> ${PROJECT_SOURCE_DIR})
+  if(signal STREQUAL KILL)
+    set(domain 163)
+  else()
+    set(domain 164)
+  endif()
+  set_tests_properties(robot_driver_lockstep_watchdog_lab_${lower} PROPERTIES LABELS wiring TIMEOUT 180
+    ENVIRONMENT "AVF_DOMAIN_ID=${domain};LOCKSTEP_TIMEOUT_S=1.0;LOCKSTEP_GONE_WAIT_S=0.010;WALL_LIMIT_S=0.8;FAULT_SIGNAL=${signal}")
+endforeach()
 
 # --check-config runs what the start runs: bad URDFs and QoS files make both exit 2 with
 # the same message naming the key; the good configuration is valid and starts.
@@ -128,3 +155,12 @@ add_subdirectory(external)
 add_test(NAME vfctl_commands_acknowledged
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vfctl_commands_test.sh $<TARGET_FILE_DIR:avf-vfctl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(vfctl_commands_acknowledged PROPERTIES LABELS wiring TIMEOUT 240 ENVIRONMENT "AVF_DOMAIN_ID=167")
+
+# The EMG MVC calibration when sim-operator cannot have heard vfctl's command (issue 15):
+# intent-estimator's latched prompt makes the simulated surgeon contract for its window.
+# robot_state_clock: the simulation's clock for sim-operator (lockstep on its hand wrench).
+add_executable(robot_state_clock robot_state_clock.cpp)
+target_link_libraries(robot_state_clock PRIVATE avf_dds avf_warnings)
+add_test(NAME emg_calibration_prompt
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/emg_calibration_prompt_test.sh $<TARGET_FILE_DIR:avf-vfctl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(emg_calibration_prompt PROPERTIES LABELS wiring TIMEOUT 180 ENVIRONMENT "AVF_DOMAIN_ID=190")

@@ -7,13 +7,15 @@
 //
 // usage: driver_responder --ticks N [--out FILE.csv] [--silent FROM:TO] [--nan-at K,K,...]
 //                         [--huge-at K,...] [--no-wrench] [--timeout S] [--replay-missed FILE.csv]
-//                         [--observe]
+//                         [--observe] [--wrench-only]
 // --circle R,T: instead of the scripted push, a stiff hand (2000 N/m, 60 N*s/m) leads the
 //   tip around a horizontal circle of radius R [m] and period T [s] of simulated time,
 //   starting at the first tip position (the circle's centre is R to its -x side), with
 //   zero fixture force: a kinesthetic demonstration along a known curve.
 // --replay-missed: stay silent (command and/or wrench) exactly at the ticks where the run
 // recorded in FILE.csv missed them (its missed_inputs column), to reproduce that run.
+// --wrench-only: answers the hand wrench only, as sim-operator does (no FixtureCommand
+// writer): beside a command-only responder, two peers as in the simulated lab.
 // --observe: no writers at all (the driver's readers must not count it as a peer): only
 //   records the states, with the wall clock (CLOCK_REALTIME, like `date +%s%N`) at which
 //   each arrived (column recv_ns), and prints "mode M seq K recv_ns T" whenever the mode
@@ -77,7 +79,7 @@ int main(int argc, char** argv) {
   std::string out_path;
   std::uint64_t silent_from = 0, silent_to = 0;
   std::set<std::uint64_t> nan_at, huge_at, quiet_command, quiet_wrench;
-  bool wrench = true, observe = false;
+  bool wrench = true, observe = false, wrench_only = false;
   double circle_r = 0, circle_T = 0;
   double timeout_s = 120;
   for (int i = 1; i < argc; ++i) {
@@ -100,6 +102,7 @@ int main(int argc, char** argv) {
     else if (a == "--huge-at") huge_at = parse_list(next());
     else if (a == "--no-wrench") wrench = false;
     else if (a == "--observe") observe = true;
+    else if (a == "--wrench-only") wrench_only = true;
     else if (a == "--timeout") timeout_s = std::stod(next());
     else if (a == "--circle") {
       const std::string v = next();
@@ -136,7 +139,7 @@ int main(int argc, char** argv) {
   std::optional<dds::Writer<msg::FixtureCommand>> command_writer;
   std::optional<dds::Writer<msg::HandWrench>> wrench_writer;
   if (!observe) {
-    command_writer.emplace(participant);
+    if (!wrench_only) command_writer.emplace(participant);
     wrench_writer.emplace(participant);
   }
   int last_mode = -1;

@@ -69,6 +69,15 @@ sleep 0.5
 start_fixture
 ok "outage 2: SIGKILLed again, restarted after its writers were lost"
 wait_for 30 "1000 rows of the third fixture writer" newest_writer 3
+# The heartbeat counts the writers the logger saw and then lost: three topics, twice.
+"$vfctl" echo avf/heartbeat --count 2 --timeout 6 | grep '"name":"experiment-logger"' | tail -1 > "$tmp/hb"
+python3 - "$tmp/hb" <<'PY' || fail "heartbeat writers_lost_total: $(cat "$tmp/hb")"
+import json, sys
+c = {x["name"]: x["value"] for x in json.loads(open(sys.argv[1]).read())["counters"]}
+print("  heartbeat: writers_lost_total =", c.get("writers_lost_total"))
+assert c.get("writers_lost_total") == 6, c
+PY
+ok "heartbeat: writers_lost_total 6 (fixture_command, fixture_state, activation, each lost twice)"
 
 # The logger's own restart: every stream loses the outage up to its first sample after.
 kill -9 "$logger_pid"; wait "$logger_pid" 2>/dev/null; logger_pid=""

@@ -11,12 +11,18 @@
 #     lockstep_timeouts_to_gone full waits), then lockstep_gone_wait_s. Before the fix
 #     every silent tick waited the full lockstep_timeout_s: 20 x 0.15 s = 3 s;
 #   - ACTIVE again once the new responder answers, and ACTIVE from then on.
+# With FAULT_SIGNAL=STOP the responder is stopped (SIGSTOP) instead, and continued
+# (SIGCONT) after the driver went SAFE. With the simulated lab's lockstep_timeout_s of
+# 1 s (LOCKSTEP_TIMEOUT_S=1.0), two full waits alone would take 2 s, longer than a
+# supervisor's restart or the fault matrix's 2 s stop: the responder's writer liveliness
+# (0.3 s lease, configs/qos) ends the wait instead, and SAFE comes within WALL_LIMIT_S.
 # usage: robot_driver_lockstep_watchdog_test.sh DRIVER RESPONDER SOURCE_DIR
-# Figures for another timeout (by hand): LOCKSTEP_TIMEOUT_S=1.0 WALL_LIMIT_S=3 ...
 set -u
 driver=$1 responder=$2 src=$3
 timeout_s=${LOCKSTEP_TIMEOUT_S:-0.15}
+gone_wait_s=${LOCKSTEP_GONE_WAIT_S:-0.010}
 limit_s=${WALL_LIMIT_S:-1.0}
+signal=${FAULT_SIGNAL:-KILL}
 to_safe=20
 ticks=30000
 qos=$src/configs/qos/avf_qos.xml
@@ -48,35 +54,52 @@ mode_after() {  # mode_after MODE SEQ: the observer saw MODE at a state after SE
 cat > "$tmp/driver.json" <<JSON
 {"dds": {"profiles_file": "$qos"},
  "robot_driver": {"clock": "lockstep", "stop_after_ticks": $ticks, "enable_source": "always",
-                  "lockstep_timeout_s": $timeout_s, "missed_ticks_to_safe": $to_safe, "wait_for_peers_s": 20,
+                  "lockstep_timeout_s": $timeout_s, "lockstep_gone_wait_s": $gone_wait_s, "missed_ticks_to_safe": $to_safe, "wait_for_peers_s": 20,
                   "model": {"urdf": "$src/configs/robot/miro_like.urdf"},
                   "safety": {"f_ve_limit": 20, "f_ve_rate_limit": 500, "release_time_s": 0.05}}}
 JSON
 
 "$responder" --observe --ticks $ticks --timeout 120 --out "$tmp/states.csv" > "$tmp/observer.out" 2>&1 &
 observer=$!; pids+=($observer)
-"$responder" --ticks $ticks --timeout 120 > "$tmp/responder1.out" 2>&1 &
+# Two peers, as in the simulated lab: the one that fails answers the FixtureCommand, a
+# second (sim-operator's part) the HandWrench, and keeps answering throughout. (With
+# Fast DDS 2.9's automatic liveliness, the second peer's assertions kept the first one's
+# writer alive in the driver's participant: see configs/qos/avf_qos.xml.)
+"$responder" --wrench-only --ticks $ticks --timeout 120 > "$tmp/wrench.out" 2>&1 &
+pids+=($!)
+"$responder" --no-wrench --ticks $ticks --timeout 120 > "$tmp/responder1.out" 2>&1 &
 r1=$!; pids+=($r1)
 "$driver" --config "$tmp/driver.json" > "$tmp/driver.log" 2>&1 &
 dpid=$!; pids+=($dpid)
 
 wait_for 60 "2000 ticks answered" seen_at_least 2000
 kill_ns=$(date +%s%N)
-{ kill -9 $r1; wait $r1; } 2>/dev/null  # (no "Killed" line from the shell)
-echo "killed the responder with SIGKILL at $kill_ns"
-wait_for 60 "SAFE after the kill" mode_after 2 0
+if [ "$signal" = STOP ]; then
+  kill -STOP $r1
+  echo "stopped the responder with SIGSTOP at $kill_ns"
+else
+  { kill -9 $r1; wait $r1; } 2>/dev/null  # (no "Killed" line from the shell)
+  echo "killed the responder with SIGKILL at $kill_ns"
+fi
+wait_for 60 "SAFE after the $signal" mode_after 2 0
 sleep 0.3  # a few hundred silent ticks in SAFE before the new responder (not an assertion)
 safe_seq=$(awk '$1 == "mode" && $2 == 2 { print $4; exit }' "$tmp/observer.out")
-"$responder" --ticks $ticks --timeout 120 > "$tmp/responder2.out" 2>&1 &
-r2=$!; pids+=($r2)
-echo "started a new responder"
+if [ "$signal" = STOP ]; then
+  kill -CONT $r1
+  r2=$r1
+  echo "continued the responder"
+else
+  "$responder" --no-wrench --ticks $ticks --timeout 120 > "$tmp/responder2.out" 2>&1 &
+  r2=$!; pids+=($r2)
+  echo "started a new responder"
+fi
 wait_for 60 "ACTIVE again after the new responder" mode_after 1 "$safe_seq"
-wait $r2 || fail "the new responder did not see the run to its end"
+wait $r2 || fail "the responder did not see the run to its end"
 wait $observer || fail "the observer did not see the run to its end"
 wait $dpid || fail "driver exit code $?"
 grep -o "stopped after.*" "$tmp/driver.log" || fail "no final counters in the driver log"
 
-python3 - "$tmp/states.csv" "$kill_ns" "$to_safe" "$limit_s" "$timeout_s" <<'PY' || fail "lockstep watchdog checks"
+python3 - "$tmp/states.csv" "$kill_ns" "$to_safe" "$limit_s" "$timeout_s" "$signal" <<'PY' || fail "lockstep watchdog checks"
 import csv, sys
 rows = {int(r["seq"]): r for r in csv.DictReader(open(sys.argv[1]))}
 kill_ns, to_safe, limit_s, timeout_s = int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5])
@@ -102,9 +125,9 @@ check(all(mode(k) == 1 for k in range(first_missed - 500, safe) if k in rows), "
 start = max(k for k in seqs if k <= first_missed)
 wall_kill = (recv(safe) - kill_ns) * 1e-9
 wall_ticks = (recv(safe) - recv(start)) * 1e-9
-print(f"figure: SAFE {wall_kill:.3f} s of wall clock after the SIGKILL, {wall_ticks:.3f} s for the "
+print(f"figure: SAFE {wall_kill:.3f} s of wall clock after the SIG{sys.argv[6]}, {wall_ticks:.3f} s for the "
       f"{to_safe} missed ticks (lockstep_timeout_s {timeout_s}; {to_safe * timeout_s:.1f} s with the full wait on every tick)")
-check(wall_kill < limit_s, f"SAFE within {limit_s} s of wall clock after the kill ({wall_kill:.3f} s)")
+check(wall_kill < limit_s, f"SAFE within {limit_s} s of wall clock after the signal ({wall_kill:.3f} s)")
 active = next((k for k in seqs if k > safe and mode(k) == 1), None)
 check(active is not None, f"ACTIVE again after the new responder (state {active})")
 if active is not None:

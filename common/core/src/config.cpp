@@ -6,17 +6,11 @@
 #include <sstream>
 
 #include "avf/core/escape.hpp"
+#include "avf/core/format.hpp"
 
 namespace avf::config {
 
 namespace {
-
-std::string format_number(double v) {
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 std::string join_issues(const std::string& source, const std::vector<Issue>& issues) {
   std::ostringstream os;

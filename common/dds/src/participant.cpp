@@ -244,8 +244,10 @@ fdds::DataWriter* make_writer(Participant& p, const topics::TopicInfo& info,
 fdds::DataReader* make_reader(Participant& p, const topics::TopicInfo& info,
                               fdds::TopicDataType* type, fdds::DataReaderListener* l) {
   auto& topic = p.topic(info, type);
-  auto* r = p.subscriber().create_datareader_with_profile(&topic, std::string(info.qos), l,
-                                                          fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
+  auto* r = p.subscriber().create_datareader_with_profile(
+      &topic, std::string(info.qos), l,
+      fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched()
+                                         << fdds::StatusMask::liveliness_changed());
   if (r == nullptr) {
     throw DdsError("cannot create a reader on " + std::string(info.name) +
                    " with QoS profile '" + std::string(info.qos) + "'");

@@ -40,11 +40,16 @@ CalibrationError::CalibrationError(const std::string& what, std::vector<std::str
 
 void CalibrationParams::declare(config::Section& s) {
   s.number("settle_s", settle_s, {.min = 0.0, .max = 10.0}, "s",
-           "dropped at the start of each calibration recording (smoothing transient)");
+           "lead-in of each calibration recording: from the prompt (announced on avf/calibration) to the "
+           "window's opening, not recorded (the subject's reaction and the smoothing's transient)");
   s.number("rest_percentile", rest_percentile, {.min = 0.0, .max = 100.0}, "%",
            "statistic of the rest recording per channel (50: median)");
   s.number("mvc_percentile", mvc_percentile, {.min = 0.0, .max = 100.0}, "%",
            "statistic of the MVC recording per channel");
+  s.number("mvc_hold_fraction", mvc_hold_fraction, {.min = 0.0, .max = 1.0}, "",
+           "share of the MVC window in which the contraction must be held (gamma's channels at least half "
+           "of the way from rest to MVC on average): less is refused as begun late, e.g. a prompt seen "
+           "late; 0: not checked");
   s.number("min_margin", min_margin, {.min = 0.0}, "device units",
            "MVC must exceed rest by at least this on every channel gamma uses");
   s.number("min_ratio", min_ratio, {.min = 1.0}, "", "MVC / rest must be at least this");
@@ -219,6 +224,24 @@ ChannelVector CalibrationRecorder::result() const {
                             std::to_string(needed_) + " samples"});
   }
   return channel_percentile(values_, percentile_);
+}
+
+double CalibrationRecorder::held_fraction(const ChannelVector& rest, const ChannelVector& mvc,
+                                          ChannelMask channels) const {
+  if (values_.empty()) return 0.0;
+  std::size_t held = 0;
+  for (const ChannelVector& v : values_) {
+    double sum = 0;
+    int n = 0;
+    for (int c = 0; c < static_cast<int>(kChannels); ++c) {
+      const double span = mvc[c] - rest[c];
+      if ((channels & (1u << c)) == 0 || !(span > 0)) continue;
+      sum += (v[c] - rest[c]) / span;
+      ++n;
+    }
+    if (n > 0 && sum / n >= kHeldLevel) ++held;
+  }
+  return static_cast<double>(held) / static_cast<double>(values_.size());
 }
 
 }  // namespace avf::emg

@@ -1,5 +1,9 @@
 #include "avf/emg/calibration_session.hpp"
 
+#include <cmath>
+
+#include "avf/core/format.hpp"
+
 namespace avf::emg {
 
 std::optional<CalibrationOutcome> CalibrationSession::load_saved(EmgProcessor& processor) const {
@@ -22,8 +26,15 @@ std::optional<std::string> CalibrationSession::start(CalibrationRecorder::Kind k
   }
   recorder_.start(kind, seconds, p_.processing.sample_rate_hz, p_.calibration);
   recording_ = true;
+  window_s_ = seconds;
   subject_ = subject;
   return std::nullopt;
+}
+
+CalibrationPrompt CalibrationSession::prompt() const {
+  if (!recording_) return {};
+  // The recorder skips settle_s of samples before it keeps any: that is the lead-in.
+  return {true, recorder_.kind(), p_.calibration.settle_s, window_s_};
 }
 
 std::optional<CalibrationOutcome> CalibrationSession::add(const ActivationOutput& out, EmgProcessor& processor,
@@ -48,7 +59,24 @@ CalibrationOutcome CalibrationSession::finish(EmgProcessor& processor, std::int6
     c.subject = subject_;
     c.stamp_ns = wall_now_ns;
     c.smoothing = to_string(p_.processing.smoothing);
-    processor.set_calibration(c, criteria_);  // throws with every failing channel
+    if (const auto reasons = validate(c, criteria_); !reasons.empty()) {
+      // The first channel and a count: the reply holds 512 characters, eight reasons do not fit.
+      std::string why = "MVC refused: the window holds no contraction above rest (" + reasons.front();
+      if (reasons.size() > 1) why += "; and " + std::to_string(reasons.size() - 1) + " more channels";
+      return refuse_mvc(processor, why + "): the subject did not contract while it was open");
+    }
+    // The high percentile alone would take a contraction begun in the window's last part
+    // from its ramp: a calibration too low. Half of the window held keeps the level to the
+    // held part (docs/emg.md, Calibration).
+    const double held = recorder_.held_fraction(c.rest, c.mvc, criteria_.required_channels);
+    if (held < p_.calibration.mvc_hold_fraction) {
+      const auto percent = [](double f) { return std::to_string(static_cast<int>(std::lround(100 * f))) + "%"; };
+      return refuse_mvc(processor, "MVC refused: the contraction was held (at least half of the way from rest to MVC) "
+                                   "for " + percent(held) + " of the " + format_number(window_s_) + " s window, "
+                                   "calibration.mvc_hold_fraction asks for " +
+                                   percent(p_.calibration.mvc_hold_fraction) + ": it began late");
+    }
+    processor.set_calibration(c, criteria_);  // validated above
     const auto& file = p_.calibration.file;
     if (!file.empty()) save_calibration(file, c);
     return {true,
@@ -56,10 +84,19 @@ CalibrationOutcome CalibrationSession::finish(EmgProcessor& processor, std::int6
                                                  : " and saved to " + file.string()),
             c};
   } catch (const CalibrationError& e) {
-    std::string why = e.what();
-    for (const auto& r : e.reasons()) why += "; " + r;
-    return {false, why, std::nullopt};
+    return {false, e.what(), std::nullopt};  // what() names every reason
   }
+}
+
+CalibrationOutcome CalibrationSession::refuse_mvc(const EmgProcessor& processor, const std::string& why) const {
+  return {false,
+          why + " (was the prompt seen? it is announced on avf/calibration, the window opening " +
+              format_number(p_.calibration.settle_s) + " s after it). " +
+              (processor.calibrated() ? "The calibration in use is unchanged"
+                                      : "No calibration is in use: the clutch stays closed") +
+              "; record it again with the subject contracting from the prompt: vfctl emg calibrate mvc --seconds " +
+              format_number(window_s_),
+          std::nullopt};
 }
 
 }  // namespace avf::emg

@@ -25,7 +25,9 @@ double quantile_sorted(const std::vector<double>& sorted, double q) {
   return sorted[lo] + frac * (sorted[hi] - sorted[lo]);
 }
 
-Stats describe(std::vector<double> values) {
+Stats describe(std::vector<double> values) { return describe_in_place(values); }
+
+Stats describe_in_place(std::vector<double>& values) {
   Stats s;
   s.count = values.size();
   if (values.empty()) return s;
@@ -67,6 +69,12 @@ std::vector<Episode> contact_episodes(const std::vector<TrialSample>& samples, d
 
 TrialMetrics compute_trial_metrics(const std::vector<TrialSample>& samples,
                                    const MetricsReference& ref, const MetricsOptions& options) {
+  MetricsScratch scratch;
+  return compute_trial_metrics(samples, ref, options, scratch);
+}
+
+TrialMetrics compute_trial_metrics(const std::vector<TrialSample>& samples, const MetricsReference& ref,
+                                   const MetricsOptions& options, MetricsScratch& scratch) {
   if (ref.path.empty()) throw std::invalid_argument("metrics: the reference path is empty");
   options.validate();
   TrialMetrics m;
@@ -77,7 +85,9 @@ TrialMetrics compute_trial_metrics(const std::vector<TrialSample>& samples,
   const Eigen::Matrix3d plane = Eigen::Matrix3d::Identity() - n * n.transpose();
 
   path::Frame f;
-  std::vector<double> tracking;
+  std::vector<double>& tracking = scratch.tracking;
+  tracking.clear();
+  tracking.reserve(samples.size());  // at most one per sample: no doubling
   double sum_fn = 0, sum_fb = 0;
   std::size_t force_samples = 0;
   for (const auto& s : samples) {
@@ -99,7 +109,7 @@ TrialMetrics compute_trial_metrics(const std::vector<TrialSample>& samples,
       tracking.push_back((plane * (s.p_tip - f.position)).norm());
     }
   }
-  m.tracking_error = describe(tracking);
+  m.tracking_error = describe_in_place(tracking);
   if (force_samples > 0) {
     m.force_n_mean_abs = sum_fn / static_cast<double>(force_samples);
     m.force_b_mean_abs = sum_fb / static_cast<double>(force_samples);

@@ -14,6 +14,12 @@ std::string seconds(std::int64_t ns) {
 }
 std::string num(std::uint64_t v) { return std::to_string(v); }
 
+// The kind of clock a stamp is on: the wall clock (near the logger's own), or another.
+bool on_wall_clock(std::int64_t stamp_ns, std::int64_t recv_ns) {
+  const std::int64_t d = stamp_ns > recv_ns ? stamp_ns - recv_ns : recv_ns - stamp_ns;  // both >= 0: no overflow
+  return d <= SequenceTracker::kWallClockSlack;
+}
+
 }  // namespace
 
 const char* to_string(GapReason r) {
@@ -31,11 +37,25 @@ SequenceTracker::Observation SequenceTracker::observe(std::uint32_t table, std::
   auto& c = per_table_[table];
   auto [it, inserted] = streams_.try_emplace({table, writer});
   auto& s = it->second;
-  if (s.has_floor && seq <= s.floor) {
+  if (s.has_floor && seq <= s.floor && s.floor - seq <= kSeqRestartWindow) {
     ++c.duplicates;
-    return {std::nullopt, true};
+    Observation o;
+    o.duplicate = true;
+    return o;
   }
   ++c.received;
+  if (!inserted && s.last > kSeqRestartWindow && seq < s.last - kSeqRestartWindow) {
+    Observation o;
+    o.seq_restart = seq_restart(it->first, s, seq, recv_ns, stamp_ns, trial);
+    return o;
+  }
+  if (stamp_ns != 0 && (inserted || seq > s.last || !s.seen)) {
+    // One clock: stamps in seq order never run backwards nor change kind.
+    const bool wall = on_wall_clock(stamp_ns, recv_ns);
+    if (s.prev_stamp_ns == 0) s.wall_stamps = wall;
+    else if (stamp_ns < s.prev_stamp_ns || wall != s.wall_stamps) s.one_clock = false;
+    s.prev_stamp_ns = stamp_ns;
+  }
   if (!s.seen) {
     s.seen = true;
     s.first_seq = seq;
@@ -99,6 +119,41 @@ SequenceTracker::Observation SequenceTracker::observe(std::uint32_t table, std::
   return o;
 }
 
+SeqRestart SequenceTracker::seq_restart(const Key& key, Stream& s, std::uint64_t seq, std::int64_t recv_ns,
+                                        std::int64_t stamp_ns, std::uint32_t trial) {
+  SeqRestart r;
+  r.table = key.first;
+  r.writer = key.second;
+  r.last_seq = s.last;
+  r.first_seq = seq;
+  if (s.restored) {
+    r.detail = "logger restart: seq " + num(s.last) + " was the last committed before it, the same writer's next " +
+               num(seq) + ": its numbering started again while the logger was down (a restart upstream, e.g. the " +
+               "driver's tick); a new stream from seq " + num(seq) + ", the logger's outage of it not countable by seq";
+  } else {
+    if (s.seen && recv_ns != 0 && s.last_recv_ns != 0) r.silent_ns = recv_ns - s.last_recv_ns;
+    r.detail = "seq went back from " + num(s.last) + " to " + num(seq) + " on the same writer" +
+               (r.silent_ns != 0 ? ", " + seconds(r.silent_ns) + " after its previous sample" : std::string()) +
+               ": its numbering started again (a restart upstream, e.g. the driver's tick after robot-driver's " +
+               "restart); a new stream from seq " + num(seq) + ", nothing counted missing by seq across it";
+  }
+  ++per_table_[key.first].seq_restarts;
+  s.last = seq;
+  s.dirty = true;
+  s.restored = false;
+  s.has_floor = false;
+  if (s.lost && !s.outage_recorded) s.lost = false;  // the same writer, heard again
+  // Rate and clock of the new numbering only.
+  s.seen = true;
+  s.first_seq = seq;
+  s.first_recv_ns = s.last_recv_ns = recv_ns;
+  s.first_stamp_ns = s.last_stamp_ns = s.prev_stamp_ns = stamp_ns;
+  s.first_trial = s.last_trial = trial;
+  s.one_clock = true;
+  s.wall_stamps = stamp_ns != 0 && on_wall_clock(stamp_ns, recv_ns);
+  return r;
+}
+
 std::optional<Gap> SequenceTracker::outage(const Key& from_key, Stream& from, Stream* to, std::int64_t end_ns,
                                            const std::string& why) {
   from.outage_recorded = true;
@@ -124,9 +179,12 @@ std::optional<Gap> SequenceTracker::outage(const Key& from_key, Stream& from, St
     // rate over its seq span says how many it would have sent in the silence.
     g.estimated = true;
     const std::uint64_t span = from.last - from.first_seq;
-    // The publisher's clock where it can be used: both writers stamped, running forward.
-    const bool stamps = to != nullptr && from.first_stamp_ns > 0 && to->first_stamp_ns > from.last_stamp_ns &&
-                        from.last_stamp_ns > from.first_stamp_ns;
+    // The publisher's clock where it can be used: both writers stamped, running forward,
+    // on one clock (the top of sequence_tracker.hpp).
+    const bool both_stamped = to != nullptr && from.first_stamp_ns > 0 && to->first_stamp_ns > 0;
+    const bool one_clock =
+        both_stamped && from.one_clock && on_wall_clock(to->first_stamp_ns, to->first_recv_ns) == from.wall_stamps;
+    const bool stamps = one_clock && to->first_stamp_ns > from.last_stamp_ns && from.last_stamp_ns > from.first_stamp_ns;
     const std::int64_t span_ns =
         stamps ? from.last_stamp_ns - from.first_stamp_ns : from.last_recv_ns - from.first_recv_ns;
     const std::int64_t gap_ns = stamps ? to->first_stamp_ns - from.last_stamp_ns : silent_ns;
@@ -138,8 +196,11 @@ std::optional<Gap> SequenceTracker::outage(const Key& from_key, Stream& from, St
       const double n = to != nullptr ? static_cast<double>(std::llround(slots)) - 1.0 : std::floor(slots);
       g.count = n > 0 ? static_cast<std::uint64_t>(n) : 0;
     }
-    char rate[48];
-    std::snprintf(rate, sizeof(rate), "%.1f Hz (%s)", rate_hz, stamps ? "by its stamps" : "by reception times");
+    const char* by = stamps                      ? "by its stamps"
+                     : !both_stamped || one_clock ? "by reception times"
+                                                  : "by reception times: the stamps are not of one clock";
+    char rate[96];
+    std::snprintf(rate, sizeof(rate), "%.1f Hz (%s)", rate_hz, by);
     g.detail = head +
                (to != nullptr ? "; the next writer started its seq again at " + num(to->first_seq) + ", received " +
                                     seconds(silent_ns) + " later" +
@@ -224,6 +285,7 @@ StreamCounts SequenceTracker::total() const {
     t.duplicates += c.duplicates;
     t.writers_lost += c.writers_lost;
     t.writer_lost_missing += c.writer_lost_missing;
+    t.seq_restarts += c.seq_restarts;
   }
   return t;
 }

@@ -255,11 +255,18 @@ void SessionDatabase::close_session(std::int64_t now_ns) {
   st.step();
 }
 
-std::vector<TrialSample> SessionDatabase::robot_samples(std::int64_t trial) {
-  std::vector<TrialSample> out;
+void SessionDatabase::robot_samples(std::int64_t trial, std::vector<TrialSample>& out) {
+  out.clear();
   bool has_table = false;
   for (const auto& t : tables_) has_table |= t.name == "robot_state";
-  if (!has_table) return out;
+  if (!has_table) return;
+  {
+    // Sized once: push_back's doubling would leave up to twice the trial behind.
+    Statement n(db_, "SELECT COUNT(*) FROM robot_state WHERE trial = ?");
+    n.bind(1, trial);
+    n.step();
+    out.reserve(static_cast<std::size_t>(n.integer(0)));
+  }
   Statement st(db_, "SELECT stamp_ns, tip_position_0, tip_position_1, tip_position_2, f_h_0, f_h_1, f_h_2, in_contact, "
                     "contact_force FROM robot_state WHERE trial = ? ORDER BY id");
   st.bind(1, trial);
@@ -272,7 +279,6 @@ std::vector<TrialSample> SessionDatabase::robot_samples(std::int64_t trial) {
     s.contact_force = st.real(8);
     out.push_back(s);
   }
-  return out;
 }
 
 std::string SessionDatabase::trial_summary(std::int64_t trial) {
@@ -304,6 +310,12 @@ std::string SessionDatabase::trial_summary(std::int64_t trial) {
       }
       e["by_reason"] = by;
     }
+    // Streams whose numbering started again during the trial (the events since its start).
+    Statement restarts(db_, "SELECT COUNT(*) FROM events WHERE kind = 'seq_restart' AND table_name = ? AND stamp_ns >= (SELECT start_ns FROM trials WHERE id = ?)");
+    restarts.bind(1, std::string_view(t.name));
+    restarts.bind(2, trial);
+    restarts.step();
+    if (restarts.integer(0) > 0) e["seq_restarts"] = restarts.integer(0);
     j[t.name] = e;
   }
   return j.dump();

@@ -206,6 +206,11 @@ void SessionLogger::write_batch(std::vector<Row>& rows) {
     std::uint64_t writer;
   };
   std::vector<WriterChange> changes;
+  struct Restarted {
+    SeqRestart restart;
+    std::int64_t recv_ns;
+  };
+  std::vector<Restarted> restarts;
   std::size_t kept = 0;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     auto& r = rows[k];
@@ -229,6 +234,7 @@ void SessionLogger::write_batch(std::vector<Row>& rows) {
         }
         auto o = tracker_.observe(r.table, r.writer, static_cast<std::uint64_t>(*seq), r.recv_ns, stamp, r.trial);
         if (o.duplicate) continue;  // already stored before a restart
+        if (o.seq_restart) restarts.push_back({std::move(*o.seq_restart), r.recv_ns});
         if (o.gap) {
           // A publisher's outage belongs to the trial it began in.
           const std::uint32_t trial = o.gap->reason == GapReason::kWriterLost && o.gap->trial != 0 ? o.gap->trial : r.trial;
@@ -266,6 +272,10 @@ void SessionLogger::write_batch(std::vector<Row>& rows) {
     }
     for (const auto& [t, c] : overflow) {
       db_->event(now_ns(), "overflow", tables_[t].name, static_cast<double>(c), "rows dropped: queue full");
+    }
+    for (const auto& x : restarts) {  // value: the silence before it [s] (0: unknown)
+      db_->event(x.recv_ns, "seq_restart", tables_[x.restart.table].name, static_cast<double>(x.restart.silent_ns) * 1e-9,
+                 "writer " + std::to_string(x.restart.writer) + ": " + x.restart.detail);
     }
     db_->save_seq_state(tracker_.take_dirty());
     db_->commit();
@@ -447,7 +457,8 @@ CommandResult SessionLogger::start_trial(const TrialRequest& r) {
   });
 }
 
-CommandResult SessionLogger::stop_trial(const std::string& outcome_in, const ReferenceProvider& reference) {
+CommandResult SessionLogger::stop_trial(const std::string& outcome_in, const ReferenceProvider& reference,
+                                        const std::string& abort_reason) {
   const std::string outcome = outcome_in.empty() ? "completed" : outcome_in;
   if (outcome != "completed" && outcome != "aborted") {
     return {false, "refused: outcome must be 'completed' or 'aborted' (got '" + outcome + "')"};
@@ -460,17 +471,18 @@ CommandResult SessionLogger::stop_trial(const std::string& outcome_in, const Ref
   if (reference) ref = reference(st.task, why);
   // From here on rows are no longer the trial's.
   current_trial_.store(0);
-  return run_on_writer([this, outcome, st, ref = std::move(ref), why] {
+  return run_on_writer([this, outcome, st, ref = std::move(ref), why, abort_reason] {
     if (!db_) return CommandResult{false, "refused: no session is open"};
     drain();
     const std::int64_t id = st.trial_id;
     const auto end = now_ns();
-    std::string message = "trial " + std::to_string(id) + " stopped (" + outcome + ")";
+    std::string message = "trial " + std::to_string(id) + " stopped (" + outcome + (abort_reason.empty() ? "" : ": " + abort_reason) + ")";
     std::optional<TrialMetrics> metrics;
     std::string metrics_error;
     if (ref) {
       try {
-        metrics = compute_trial_metrics(db_->robot_samples(id), *ref, options_.metrics);
+        db_->robot_samples(id, trial_samples_);
+        metrics = compute_trial_metrics(trial_samples_, *ref, options_.metrics, metrics_scratch_);
       } catch (const std::exception& e) {
         metrics_error = e.what();
       }
@@ -484,11 +496,12 @@ CommandResult SessionLogger::stop_trial(const std::string& outcome_in, const Ref
     nlohmann::json s{{"topics", summary}};
     if (ref) s["reference"] = ref->source;
     if (!metrics_error.empty()) s["metrics_error"] = metrics_error;
+    if (!abort_reason.empty()) s["abort_reason"] = abort_reason;
     db_->end_trial(id, end, outcome, s.dump());
     if (metrics) {
       for (const auto& row : metrics->rows()) db_->write_metric(id, row);
     }
-    db_->event(end, "trial_stop", "", static_cast<double>(id), outcome);
+    db_->event(end, "trial_stop", "", static_cast<double>(id), abort_reason.empty() ? outcome : outcome + ": " + abort_reason);
     db_->commit();
     {
       std::lock_guard lock(status_mutex_);
@@ -498,6 +511,8 @@ CommandResult SessionLogger::stop_trial(const std::string& outcome_in, const Ref
       status_.condition.clear();
       status_.trial_started_ns = 0;
       last_metrics_ = metrics;
+      stats_.trial_buffer_bytes = trial_samples_.capacity() * sizeof(TrialSample) +
+                                  metrics_scratch_.tracking.capacity() * sizeof(double);
     }
     if (metrics) {
       if (metrics->tracking_error.count > 0) {
@@ -530,6 +545,14 @@ CommandResult SessionLogger::stop_trial(const std::string& outcome_in, const Ref
               std::to_string(e["gaps"].get<std::int64_t>()) + " (" + reasons + ")";
     }
     if (!gaps.empty()) message += "; gaps: " + gaps;
+    // Streams whose numbering started again (a restart upstream: docs/logger.md).
+    std::string restarted;
+    for (const auto& [table, e] : summary.items()) {
+      if (e.contains("seq_restarts")) {
+        restarted += (restarted.empty() ? "" : ", ") + table + " " + std::to_string(e["seq_restarts"].get<std::int64_t>());
+      }
+    }
+    if (!restarted.empty()) message += "; seq started again: " + restarted;
     return CommandResult{true, message};
   });
 }

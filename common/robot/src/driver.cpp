@@ -72,6 +72,32 @@ const char* to_string(DriverMode m) {
   return "?";
 }
 
+std::string fault_text(const FaultCause& c, bool simulation) {
+  char cause[160];
+  switch (c.kind) {
+    case FaultCause::Kind::kJointVelocity: {
+      const bool prismatic = c.joint == kDof - 1;  // the telescopic axis (robot_model.hpp)
+      std::snprintf(cause, sizeof cause, "joint %d%s at %.3f %s, over its limit %.3f %s", c.joint + 1,
+                    prismatic ? " (insertion axis)" : "", c.value, prismatic ? "m/s" : "rad/s", c.limit,
+                    prismatic ? "m/s" : "rad/s");
+      break;
+    }
+    case FaultCause::Kind::kStateInvalid:
+      std::snprintf(cause, sizeof cause, "the joint state was not finite or the model could not be evaluated");
+      break;
+    case FaultCause::Kind::kBackendReads:
+      std::snprintf(cause, sizeof cause, "the backend gave no joint state for backend_failures_to_fault reads");
+      break;
+    case FaultCause::Kind::kNone: std::snprintf(cause, sizeof cause, "no cause recorded"); break;
+  }
+  std::string text = "FAULT at tick " + std::to_string(c.tick) + ": " + cause +
+                     ". Only gravity compensation and damping act, the trocar hold is off. It clears once the "
+                     "cause has been gone for fault_clear_s with the pedal released and the tool through the "
+                     "trocar again";
+  if (simulation) text += "; in simulation also with `vfctl robot reset` (the robot back at its start pose)";
+  return text;
+}
+
 void Driver::configure(const DriverParams& params, Backend& backend) {
   auto issues = params.validate();
   if (!issues.empty()) throw config::ConfigError("robot driver", std::move(issues));
@@ -142,8 +168,11 @@ std::string_view Driver::restart() {
     case DriverMode::kIdle: break;
     case DriverMode::kActive: return "the driver is active, not idle";
     case DriverMode::kSafe: return "the driver is safe, not idle";
-    case DriverMode::kFault: return "the driver is fault, not idle";
+    case DriverMode::kFault:
+      if (snap_.enabled) return "the driver is in FAULT and the enable is pressed: release it first";
+      break;
   }
+  const bool was_fault = mode_ == DriverMode::kFault;
   const BackendState before_bs = bs_;
   const Kinematics before_k = k_;
   auto refuse = [&](std::string_view why) {
@@ -158,7 +187,14 @@ std::string_view Driver::restart() {
   if (trocar_miss(trocar) > p_.trocar_max_start_error)
     return refuse("the tool does not pass through the trocar at the new pose");
   if (!controller_.reset(k_, trocar)) return refuse("the controller could not take the new pose as reference");
+  // An IDLE fixture force still ramping out (a pedal released a few ticks ago) ramps on
+  // from where it is: zeroing it here would be a step beyond the rate limit.
+  const Eigen::Vector3d f_ramping = snap_.applied_f_ve;
   reset_stages();
+  safety_.reset(f_ramping);
+  snap_.applied_f_ve = f_ramping;
+  consecutive_read_failures_ = 0;
+  if (was_fault) ++counters_.fault_clears;
   return {};
 }
 
@@ -230,10 +266,27 @@ void Driver::act(const FixtureCommandInput& command, bool enable) {
 
   // Faults: the state, the backend, joint speeds (flagged by the previous torque check).
   const bool velocity_fault = state_ok_ && (bs_.qd.array().abs() > safety_.qd_max().array()).any();
-  const bool cause = !state_ok_ || velocity_fault ||
-                     consecutive_read_failures_ >= p_.backend_failures_to_fault;
-  if (cause) {
-    if (mode_ != DriverMode::kFault) ++counters_.fault_entries;
+  const bool reads_failed = consecutive_read_failures_ >= p_.backend_failures_to_fault;
+  if (!state_ok_ || velocity_fault || reads_failed) {
+    if (mode_ != DriverMode::kFault) {
+      ++counters_.fault_entries;
+      FaultCause c;
+      c.tick = seq_;
+      if (!state_ok_) {
+        c.kind = FaultCause::Kind::kStateInvalid;
+      } else if (reads_failed) {
+        c.kind = FaultCause::Kind::kBackendReads;
+      } else {
+        c.kind = FaultCause::Kind::kJointVelocity;
+        const VectorJ ratio = bs_.qd.array().abs() / safety_.qd_max().array();
+        Eigen::Index j = 0;
+        ratio.maxCoeff(&j);
+        c.joint = static_cast<int>(j);
+        c.value = bs_.qd(c.joint);
+        c.limit = safety_.qd_max()(c.joint);
+      }
+      fault_cause_ = c;
+    }
     mode_ = DriverMode::kFault;
     fault_quiet_ticks_ = 0;
   } else if (mode_ == DriverMode::kFault) {
@@ -247,6 +300,7 @@ void Driver::act(const FixtureCommandInput& command, bool enable) {
       estimator_.reset(k_);
       safety_.reset();
       mode_ = DriverMode::kIdle;
+      ++counters_.fault_clears;
     }
   }
 

@@ -9,6 +9,7 @@ const char* to_string(ResponderPresence::State s) {
     case ResponderPresence::State::kPresent: return "present";
     case ResponderPresence::State::kUnmatched: return "unmatched";
     case ResponderPresence::State::kSilent: return "silent";
+    case ResponderPresence::State::kLapsed: return "lapsed";
   }
   return "?";
 }
@@ -20,6 +21,7 @@ void ResponderPresence::configure(const ResponderPresenceParams& params) {
   params_ = params;
   state_ = State::kPresent;
   matched_ = 0;
+  alive_ = 0;
   events_ = 0;
   seen_events_ = false;
   timeouts_ = 0;
@@ -34,6 +36,16 @@ void ResponderPresence::set_present() {
 void ResponderPresence::set_gone(State why) {
   if (state_ == State::kPresent) ++gone_entries_;
   state_ = why;
+}
+
+bool ResponderPresence::observe_alive(std::size_t alive_writers) {
+  if (alive_writers < alive_ && alive_writers == 0) {
+    set_gone(State::kLapsed);
+  } else if (alive_writers > alive_) {
+    set_present();  // liveliness back (SIGCONT), or a restarted peer's writer asserted it
+  }
+  alive_ = alive_writers;
+  return gone();
 }
 
 std::int64_t ResponderPresence::begin_tick(std::size_t matched_writers, std::uint32_t events) {

@@ -1,12 +1,10 @@
 #include "avf/sim/trial_runner.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <utility>
 
 namespace avf::sim {
-
-namespace {
-constexpr double kMvcSettle_s = 1.5;  // the EMG estimator's settle time after the recording [s]
-}  // namespace
 
 std::array<path::TaskDefinition, 3> load_tasks(const std::filesystem::path& dir) {
   std::array<path::TaskDefinition, 3> tasks;
@@ -32,6 +30,7 @@ void TrialRunner::configure(const OperatorParams& params, std::array<path::TaskD
   reported_done_ = false;
   pedal_out_ = false;
   next_pedal_ns_ = next_drive_ns_ = mvc_until_ns_ = 0;
+  mvc_command_ = 0;
 }
 
 void TrialRunner::start_task(const SurgeonInput& measured) {
@@ -76,7 +75,19 @@ void TrialRunner::update(const TrialTick& in, TrialTickOutput& out) {
 
   surgeon_.update(s, out_);
 
-  if (in.mvc_s > 0) mvc_until_ns_ = s.stamp_ns + static_cast<std::int64_t>((in.mvc_s + kMvcSettle_s) * 1e9);
+  if (in.prompt != nullptr) {
+    const MvcPrompt& m = *in.prompt;
+    if (!m.contract) {
+      mvc_until_ns_ = 0;  // the recording ended (or a rest one began): relax
+    } else if (m.command_id != mvc_command_) {
+      mvc_command_ = m.command_id;
+      // Contracting at once, through the lead-in, so that the window opens on a held
+      // contraction; the bound only matters when the end is never heard.
+      const double hold_s = m.lead_in_s + m.window_s + kMvcOverrun_s;
+      const double bounded_s = std::isfinite(hold_s) ? std::clamp(hold_s, 0.0, 600.0) : 0.0;
+      mvc_until_ns_ = s.stamp_ns + static_cast<std::int64_t>(bounded_s * 1e9);
+    }
+  }
   if (s.stamp_ns < mvc_until_ns_) {
     out_.drive.setOnes();
     out_.co_contraction = 1.0;

@@ -26,6 +26,7 @@ class DriverHeartbeat {
     rejected_commands_ = &ctx.counter("rejected_commands");
     safe_mode_entries_ = &ctx.counter("safe_mode_entries");
     fault_entries_ = &ctx.counter("fault_entries");
+    fault_clears_ = &ctx.counter("fault_clears");
     rejected_hand_wrenches = &ctx.counter("rejected_hand_wrenches");
     missed_hand_wrenches = &ctx.counter("missed_hand_wrenches");
     backend_failures_ = &ctx.counter("backend_failures");
@@ -47,6 +48,7 @@ class DriverHeartbeat {
     put(rejected_commands_, c.rejected_commands);
     put(safe_mode_entries_, c.safe_mode_entries);
     put(fault_entries_, c.fault_entries);
+    put(fault_clears_, c.fault_clears);
     put(backend_failures_, c.backend_read_failures + c.backend_write_failures);
     put(force_saturated_, c.force_saturated);
     put(torque_rate_limited_, c.torque_rate_limited);
@@ -62,6 +64,8 @@ class DriverHeartbeat {
       case robot::DriverMode::kFault: ctx_.set_state(msg::PROCESS_DEGRADED, "fault"); break;
     }
   }
+  // Service thread: a FAULT's cause in the status text (robot::fault_text()).
+  void set_fault(const std::string& cause) { ctx_.set_state(msg::PROCESS_DEGRADED, "fault: " + cause); }
 
  private:
   static void put(Counter* c, std::uint64_t v) { c->store(static_cast<std::int64_t>(v), std::memory_order_relaxed); }
@@ -71,6 +75,7 @@ class DriverHeartbeat {
   Counter* rejected_commands_;
   Counter* safe_mode_entries_;
   Counter* fault_entries_;
+  Counter* fault_clears_;
   Counter* backend_failures_;
   Counter* force_saturated_;
   Counter* torque_rate_limited_;

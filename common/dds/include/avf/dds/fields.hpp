@@ -73,6 +73,8 @@ template <class V> void visit_fields(msg::Activation& m, V& v) {
 }
 template <class V> void visit_fields(msg::Calibration& m, V& v) {
   AVF_F(stamp_ns); AVF_F(subject); AVF_F(valid); AVF_F(rest); AVF_F(mvc);
+  AVF_F(prompt); AVF_F(prompt_command_id); AVF_F(prompt_stamp_ns); AVF_F(prompt_window_start_ns);
+  AVF_F(prompt_lead_in_s); AVF_F(prompt_window_s);
 }
 template <class V> void visit_fields(msg::Pedal& m, V& v) {
   AVF_F(stamp_ns); AVF_F(seq); AVF_F(pressed); AVF_F(source);

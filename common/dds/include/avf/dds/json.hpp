@@ -34,6 +34,7 @@ struct FromJson;
 
 // How many values each IDL enum has (a JSON value outside [0, count) is refused).
 constexpr std::int64_t enum_count(msg::EmgSourceKind) { return msg::EMG_SOURCE_SYNTHETIC + 1; }
+constexpr std::int64_t enum_count(msg::CalibrationPrompt) { return msg::PROMPT_MVC + 1; }
 constexpr std::int64_t enum_count(msg::ClutchMode) { return msg::CLUTCH_DISABLED + 1; }
 constexpr std::int64_t enum_count(msg::CorridorShape) { return msg::CORRIDOR_STADIUM + 1; }
 constexpr std::int64_t enum_count(msg::RobotMode) { return msg::ROBOT_MODE_FAULT + 1; }

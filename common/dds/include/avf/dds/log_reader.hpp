@@ -73,7 +73,7 @@ class LogReader : private eprosima::fastdds::dds::DataReaderListener {
         eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       throw DdsError("QoS profile '" + std::string(info.qos) + "' not found for " + std::string(info.name));
     }
-    if (info.qos == topics::kQosControl && qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS &&
+    if ((info.qos == topics::kQosControl || info.qos == topics::kQosCommand) && qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS &&
         qos.history().depth < min_depth) {
       qos.history().depth = min_depth;
       auto& rl = qos.resource_limits();

@@ -16,6 +16,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <functional>
@@ -135,12 +136,21 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   std::uint64_t received() const { return received_.load(std::memory_order_relaxed); }
   // Writers currently matched (kept by the listener: lock-free to read from any thread).
   std::size_t matched_writers() const { return matched_.load(std::memory_order_acquire); }
+  // Matched writers whose liveliness holds (the writer's liveliness lease, QoS; a writer
+  // without a lease is alive while matched). A stopped or killed writer process drops out
+  // here after its lease, long before the participant lease unmatches it.
+  std::size_t alive_writers() const { return alive_.load(std::memory_order_acquire); }
   eprosima::fastdds::dds::DataReader& raw() { return *reader_; }
 
  private:
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& status) override {
     matched_.store(static_cast<std::size_t>(status.current_count), std::memory_order_release);
+  }
+
+  void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                             const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
+    alive_.store(static_cast<std::size_t>(std::max(0, status.alive_count)), std::memory_order_release);
   }
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
@@ -157,6 +167,7 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   T sample_;  // constructed once: a generated type's constructor is not free
   std::atomic<std::uint64_t> received_{0};
   std::atomic<std::size_t> matched_{0};
+  std::atomic<std::size_t> alive_{0};
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
 };
 

@@ -7,8 +7,11 @@
 
 namespace avf::topics {
 
-// QoS profile names in configs/qos/avf_qos.xml (the four classes of ARCHITECTURE.md).
+// QoS profile names in configs/qos/avf_qos.xml (the four classes of ARCHITECTURE.md;
+// command is control with a liveliness lease, for the one topic robot-driver's lockstep
+// watchdog needs it on).
 inline constexpr std::string_view kQosControl = "control";
+inline constexpr std::string_view kQosCommand = "command";
 inline constexpr std::string_view kQosStream = "stream";
 inline constexpr std::string_view kQosLatched = "latched";
 inline constexpr std::string_view kQosTelemetry = "telemetry";
@@ -20,7 +23,7 @@ struct TopicInfo {
 };
 
 inline constexpr TopicInfo kRobotState{"avf/robot_state", "avf::msg::RobotState", kQosControl};
-inline constexpr TopicInfo kFixtureCommand{"avf/fixture_command", "avf::msg::FixtureCommand", kQosControl};
+inline constexpr TopicInfo kFixtureCommand{"avf/fixture_command", "avf::msg::FixtureCommand", kQosCommand};
 inline constexpr TopicInfo kForceBudget{"avf/force_budget", "avf::msg::ForceBudget", kQosLatched};
 inline constexpr TopicInfo kFixtureState{"avf/fixture_state", "avf::msg::FixtureState", kQosTelemetry};
 inline constexpr TopicInfo kFixtureParameters{"avf/fixture_parameters", "avf::msg::FixtureParameters", kQosLatched};

@@ -4,10 +4,13 @@
 //
 // Procedure (docs/emg.md): record rest for N seconds, then MVC for N seconds; each
 // recording feeds the processor's smoothed MAV into a CalibrationRecorder, which drops
-// the first settle_s (the smoothing's transient) and reduces the rest to a mean (or a
+// the first settle_s (the lead-in: from the prompt to the window's opening, the
+// subject's reaction and the smoothing's transient) and reduces the rest to a mean (or a
 // percentile) and the MVC to a high percentile, which survives a contraction that is
 // not held for the whole recording. validate() requires MVC to exceed rest by a margin
-// on every channel that contributes to gamma. Files are JSON, written atomically.
+// on every channel that contributes to gamma; held_fraction() tells how much of an MVC
+// window the contraction was held, so that one begun late (a prompt seen late) is
+// refused rather than taken from its ramp. Files are JSON, written atomically.
 #pragma once
 
 #include <cstdint>
@@ -36,9 +39,10 @@ struct CalibrationCriteria {
 };
 
 struct CalibrationParams {
-  double settle_s = 0.5;          // dropped at the start of a recording [s]
+  double settle_s = 0.5;          // lead-in: from the prompt to the window's opening, not recorded [s]
   double rest_percentile = 50.0;  // statistic of the rest recording (50: median)
   double mvc_percentile = 90.0;   // statistic of the MVC recording
+  double mvc_hold_fraction = 0.5; // share of the MVC window the contraction must be held (0: not checked)
   double min_margin = 2.0;
   double min_ratio = 1.5;
   std::filesystem::path file;     // where the calibration is persisted ("" : nowhere)
@@ -85,6 +89,11 @@ class CalibrationRecorder {
   Kind kind() const { return kind_; }
   // The per-channel statistic; throws CalibrationError if the recording is incomplete.
   ChannelVector result() const;
+  // Share in [0, 1] of the recorded samples at which the contraction was held: the mean
+  // over `channels` (those with mvc > rest) of (mav - rest) / (mvc - rest) at least
+  // kHeldLevel. 0 when nothing was recorded or no channel has mvc > rest.
+  double held_fraction(const ChannelVector& rest, const ChannelVector& mvc, ChannelMask channels) const;
+  static constexpr double kHeldLevel = 0.5;  // half of the way from rest to MVC
 
  private:
   Kind kind_ = Kind::kRest;

@@ -63,6 +63,8 @@ struct Stats {
 };
 // Statistics of `values` (count 0 and zeros for an empty input).
 Stats describe(std::vector<double> values);
+// The same, sorting `values` in place (no copy).
+Stats describe_in_place(std::vector<double>& values);
 // Linear-interpolation quantile of sorted values, q in [0, 1]; precondition: non-empty.
 double quantile_sorted(const std::vector<double>& sorted, double q);
 
@@ -97,6 +99,16 @@ struct TrialMetrics {
 // Precondition: samples in time order. Throws std::invalid_argument for an empty path.
 TrialMetrics compute_trial_metrics(const std::vector<TrialSample>& samples,
                                    const MetricsReference& reference, const MetricsOptions& options);
+
+// The per-sample storage of compute_trial_metrics, kept by a caller that scores trial
+// after trial (experiment-logger) so that it is reused: it grows only for a trial longer
+// than any before (8 B per sample).
+struct MetricsScratch {
+  std::vector<double> tracking;  // the contact samples' tracking errors
+};
+// The same metrics, with the storage of `scratch` (the same arithmetic, bit for bit).
+TrialMetrics compute_trial_metrics(const std::vector<TrialSample>& samples, const MetricsReference& reference,
+                                   const MetricsOptions& options, MetricsScratch& scratch);
 
 // Unit normal of the plane best fitting the path's table (least squares, the direction of
 // least spread), oriented so that it agrees with the mean e_n. For a path with no clear

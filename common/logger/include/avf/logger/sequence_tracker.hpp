@@ -8,11 +8,20 @@
 //     (below), the outage between the two is a gap with reason kWriterLost;
 //   - seq == last + 1: counted;
 //   - seq >  last + 1: a gap [last + 1, seq - 1] of seq - last - 1 samples;
-//   - seq <= last: out of order or duplicated (counted apart, never a gap).
+//   - last - kSeqRestartWindow <= seq <= last: out of order or duplicated (counted apart,
+//     never a gap);
+//   - seq <  last - kSeqRestartWindow: the numbering started again (the tick the control
+//     topics echo, after robot-driver's restart, while their own publisher lives on as
+//     the same writer): a new stream from this sample on, whose losses count by seq as
+//     any stream's; the restart is reported (Observation::seq_restart: the silence before
+//     it, the seqs either side), not a gap: nothing is known missing by seq across it
+//     (the upstream's outage is the gap of its own topic).
 // A stream restored from the database after a logger restart reports its first jump
 // with reason kRestart (the outage), later ones with kSequence. Samples of a restored
-// stream at or below the restored seq are duplicates of what the database holds (a
-// reliable writer re-sends its history to the new reader): the caller drops them.
+// stream at or below the restored seq, by at most kSeqRestartWindow, are duplicates of
+// what the database holds (a reliable writer re-sends its history, at most 256 samples,
+// to the new reader): the caller drops them. Further below, the numbering started again
+// while the logger was down: a new stream, as above.
 //
 // A writer lost (DDS: its reader side unmatched, because the publisher stopped or its
 // participant's lease ran out after a crash) is linked to the stream that took over on
@@ -26,7 +35,14 @@
 //     [last + 1, last + n] in the lost writer's numbering. Rate and silence come from
 //     the samples' stamps (the publisher's clock: simulated time in lockstep, and not
 //     bunched by a late discovery or a history re-sent at once) where both writers
-//     have them and they run forward, else from the reception times;
+//     have them, they run forward and they are one clock, else from the reception times.
+//     One clock: the lost writer's stamps never ran backwards and were all of one kind,
+//     and the new writer's first stamp is of that kind too. The kind: the wall clock (a
+//     stamp within kWallClockSlack of the logger's reception time) or another (the
+//     simulated time of the sim backend, from 0). sim-operator stamps its pedals with
+//     the driver's simulated time but its keep-alive pedals with the wall clock, and a
+//     restarted sim-operator's first pedal is a keep-alive: a silence from one clock to
+//     the other spans 56 years, an estimate of 5e10 samples (fault matrix, lockstep);
 //   - a lost writer nobody took over from is closed by close_outages() (the stop of the
 //     trial it was lost in): estimated up to then.
 // An outage of no sample (a seamless take-over) is no gap, nor is one that began between
@@ -69,16 +85,37 @@ struct StreamCounts {
   std::uint64_t duplicates = 0;    // seq <= the restored seq after a restart (not in received)
   std::uint64_t writers_lost = 0;  // writers of this table that went away
   std::uint64_t writer_lost_missing = 0;  // of `missing`: in outages of lost writers
+  std::uint64_t seq_restarts = 0;  // streams whose seq started again (same writer)
   std::uint64_t expected() const { return received - out_of_order + missing; }
+};
+
+// A stream whose seq started again (see the top of this file).
+struct SeqRestart {
+  std::uint32_t table = 0;
+  std::uint64_t writer = 0;
+  std::uint64_t last_seq = 0;   // the newest seq of the numbering before
+  std::uint64_t first_seq = 0;  // the first of the new one
+  std::int64_t silent_ns = 0;   // reception time between the two (0: unknown)
+  std::string detail;           // a sentence for the events table
 };
 
 class SequenceTracker {
  public:
+  // A seq more than this below its stream's newest starts a new numbering (a 1 kHz tick
+  // that restarted after at least 1 s of running; tests/lab/fault_matrix.py splits a
+  // stream at the same drop). Late samples and re-sent history lie well within it.
+  static constexpr std::uint64_t kSeqRestartWindow = 1000;
+  // A stamp this close to its reception time is on the wall clock (the publishers run on
+  // this machine or one synchronised with it); simulated time since a start is decades
+  // away from it.
+  static constexpr std::int64_t kWallClockSlack = 86'400'000'000'000;  // one day [ns]
+
   explicit SequenceTracker(std::size_t tables) : per_table_(tables) {}
 
   struct Observation {
     std::optional<Gap> gap;  // the gap this sample reveals
     bool duplicate = false;  // already in the database before a restart: drop the row
+    std::optional<SeqRestart> seq_restart;  // this sample starts a new numbering of its stream
   };
   // Counts one sample received at `recv_ns` (logger wall clock [ns]), published with
   // `stamp_ns` (its stamp_ns field; 0: none), during `trial` (0: none).
@@ -123,6 +160,9 @@ class SequenceTracker {
     std::uint64_t first_seq = 0;
     std::int64_t first_recv_ns = 0, last_recv_ns = 0;
     std::int64_t first_stamp_ns = 0, last_stamp_ns = 0;  // 0: no stamp
+    std::int64_t prev_stamp_ns = 0;  // the previous sample's stamp, in arrival order
+    bool one_clock = true;           // no stamp ran backwards nor changed kind (wall or not)
+    bool wall_stamps = false;        // the kind of its first stamp: the wall clock
     std::uint32_t first_trial = 0, last_trial = 0, lost_trial = 0;  // trial open then (0: none)
     std::int64_t resumed_ns = 0;  // restored: when the logger resumed
     std::int64_t matched_ns = 0;  // when its writer last matched (0: not seen)
@@ -137,6 +177,9 @@ class SequenceTracker {
   // `end_ns`, nobody took over); nullopt if no sample is missing.
   std::optional<Gap> outage(const Key& from_key, Stream& from, Stream* to, std::int64_t end_ns,
                             const std::string& why);
+  // Starts stream `s` again at `seq` (a new numbering); the report of it.
+  SeqRestart seq_restart(const Key& key, Stream& s, std::uint64_t seq, std::int64_t recv_ns, std::int64_t stamp_ns,
+                         std::uint32_t trial);
   std::map<Key, Stream> streams_;
   std::vector<StreamCounts> per_table_;
 };

@@ -5,10 +5,12 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "avf/logger/robot_fault_watch.hpp"
 #include "avf/logger/session_logger.hpp"
 
 namespace avf::logger {
@@ -21,7 +23,15 @@ struct LoggerCommand {
 };
 
 // Runs `command` on `logger`; trial stops take their metrics reference from `reference`.
-CommandResult apply(SessionLogger& logger, const LoggerCommand& command, const ReferenceProvider& reference);
+// With `fault` (the robot's mode), a trial start while the robot is in FAULT is refused
+// with the reason.
+CommandResult apply(SessionLogger& logger, const LoggerCommand& command, const ReferenceProvider& reference,
+                    const RobotFaultWatch* fault = nullptr);
+
+// The robot entered FAULT at `tick`: the running trial, if any, stops as "aborted" with
+// that reason (in its summary and the trial_stop event). nullopt when no trial ran.
+std::optional<CommandResult> abort_trial_for_fault(SessionLogger& logger, std::uint64_t tick,
+                                                   const ReferenceProvider& reference);
 
 // "session S, trial N (subject, task T, condition); R rows, M missing" or "no session; ...".
 std::string status_line(const SessionStatus& status, const WriterStats& stats);

@@ -62,12 +62,16 @@ class SessionDatabase {
   void close_session(std::int64_t now_ns);
 
   // The trial's robot states in reception order (table robot_state: stamp_ns, tip_position_*,
-  // f_h_*, in_contact), for the metrics.
-  std::vector<TrialSample> robot_samples(std::int64_t trial);
+  // f_h_*, in_contact), for the metrics, into `out` (cleared first). `out` keeps its
+  // storage: it grows, to exactly the trial's count, only for a trial longer than any
+  // it held, so one buffer reused across trials holds the longest trial's samples.
+  void robot_samples(std::int64_t trial, std::vector<TrialSample>& out);
   // Rows per topic table and missing samples per table for a trial, as a JSON object
   // {"robot_state": {"rows": N, "missing": M, "gaps": G, "overflow": O, "expected": N + M,
-  //  "by_reason": {"writer_lost": {"missing": m, "gaps": g, "estimated": false}, ...}}, ...}
-  // (by_reason only where G > 0).
+  //  "by_reason": {"writer_lost": {"missing": m, "gaps": g, "estimated": false}, ...},
+  //  "seq_restarts": R}, ...}
+  // (by_reason only where G > 0; seq_restarts, the stream's numbering started again,
+  // only where R > 0).
   std::string trial_summary(std::int64_t trial);
   // The session's gaps per reason, as "G gaps, M samples missing (sequence: ..., writer_lost: ...)"
   // or "no gaps".

@@ -90,6 +90,9 @@ struct WriterStats {
   std::uint64_t queue_overflow = 0;
   std::size_t queue_high_water = 0;
   std::size_t queue_capacity = 0;
+  // Storage the trial stop keeps for the metrics (the samples and the tracking errors of
+  // the longest trial so far; docs/logger.md, "Memory of the trial stop").
+  std::size_t trial_buffer_bytes = 0;
   StreamCounts total;
   std::vector<StreamCounts> per_table;
 };
@@ -120,7 +123,9 @@ class SessionLogger {
   CommandResult start_session(const std::string& id);  // "" : generated from the UTC time
   CommandResult stop_session();
   CommandResult start_trial(const TrialRequest& request);
-  CommandResult stop_trial(const std::string& outcome, const ReferenceProvider& reference);
+  // `reason` (an abort's): in the trial's summary as abort_reason and in its trial_stop event.
+  CommandResult stop_trial(const std::string& outcome, const ReferenceProvider& reference,
+                           const std::string& abort_reason = "");
 
   // Blocks until everything pushed before the call is committed.
   void flush();
@@ -157,6 +162,10 @@ class SessionLogger {
   std::vector<Row> batch_;
   std::vector<std::int64_t> last_warn_ns_;
   std::map<std::pair<std::uint32_t, std::uint64_t>, Row> latched_last_;  // latched tables: newest per writer
+  // The trial stop's metrics input and scratch, reused trial after trial: the memory of
+  // the longest trial, held, instead of a new allocation per stop that malloc keeps.
+  std::vector<TrialSample> trial_samples_;
+  MetricsScratch metrics_scratch_;
 
   mutable std::mutex status_mutex_;
   SessionStatus status_;

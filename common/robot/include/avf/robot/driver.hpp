@@ -105,6 +105,7 @@ struct DriverCounters {
   std::uint64_t rejected_commands = 0;   // non-finite or absurd force
   std::uint64_t safe_mode_entries = 0;
   std::uint64_t fault_entries = 0;
+  std::uint64_t fault_clears = 0;        // FAULT left: by itself (act()) or by restart()
   std::uint64_t backend_read_failures = 0;
   std::uint64_t backend_write_failures = 0;
   std::uint64_t force_saturated = 0;     // ticks with |f_ve| saturated or rate-limited
@@ -113,6 +114,26 @@ struct DriverCounters {
   std::uint64_t position_limit_ticks = 0;   // ticks with a joint within the margin of a limit
   std::uint64_t position_push_removed = 0;  // ... and a torque into that limit removed
 };
+
+// Why the driver entered FAULT (the tick it entered; the first cause found, in the order
+// below). Trivially copyable: handed from the control thread through a Mailbox.
+struct FaultCause {
+  enum class Kind : std::uint8_t {
+    kNone,           // not in FAULT since the last start or clear
+    kStateInvalid,   // the joint state was not finite or the model could not be evaluated
+    kBackendReads,   // backend_failures_to_fault reads in a row gave no state
+    kJointVelocity,  // a joint faster than safety.velocity_scale times its URDF limit
+  };
+  Kind kind = Kind::kNone;
+  std::uint64_t tick = 0;  // the tick that entered FAULT
+  int joint = -1;          // kJointVelocity: the joint furthest over its limit, 0-based
+  double value = 0;        // its speed [rad/s, m/s for the prismatic last joint]
+  double limit = 0;        // its limit, same unit
+};
+// A sentence for the diagnostic and the log: the cause with its figures, what the robot
+// does in FAULT and how it clears (`simulation`: also the reset). Allocates: not for the
+// control thread.
+std::string fault_text(const FaultCause& c, bool simulation);
 
 class Driver {
  public:
@@ -128,8 +149,10 @@ class Driver {
   // After the backend moved the robot while the driver ran (the simulation put it back
   // at its start pose): the references, the force estimate and the limits start again
   // from the pose it reads now; counters are kept, the trocar point stays (the tool must
-  // still pass through it). Only while IDLE. Returns "" or why not (then nothing
-  // changed). Formats nothing: callable from the control thread.
+  // still pass through it). Only while IDLE, or in FAULT with the enable released (the
+  // simulation's way out of a fault: the robot back at a pose through the trocar and at
+  // rest; a real robot's FAULT clears by itself, see act()). Returns "" or why not (then
+  // nothing changed). Formats nothing: callable from the control thread.
   std::string_view restart();
 
   bool sense(std::uint64_t seq);   // false: the backend gave no state (previous one kept)
@@ -137,6 +160,8 @@ class Driver {
   void act(const FixtureCommandInput& command, bool enable);
 
   DriverMode mode() const { return mode_; }
+  // The cause of the current or the last FAULT (kind kNone before the first).
+  const FaultCause& fault_cause() const { return fault_cause_; }
   const DriverCounters& counters() const { return counters_; }
   std::uint32_t last_flags() const { return flags_; }      // SafetyFlag bits of the last act()
   const Kinematics& kinematics() const { return k_; }
@@ -172,6 +197,7 @@ class Driver {
   std::int64_t consecutive_missed_ = 0;
   std::int64_t consecutive_read_failures_ = 0;
   std::int64_t fault_quiet_ticks_ = 0;
+  FaultCause fault_cause_;
   std::uint64_t seq_ = 0;
 
   // The estimate, the limits and the mode from the current pose (start and restart).

@@ -12,13 +12,25 @@
 // missed_ticks_to_safe missed ticks, within a fraction of a second of wall clock.
 //
 //   gone     no writer is matched (the peer's participant lease ran out, or it never
-//            came: kUnmatched), or timeouts_to_gone ticks in a row waited the full wait
-//            and heard nothing at all from it (kSilent);
-//   present  a writer matched that was not before (the matched count rose), or any new
-//            sample of the input arrived, even one for an earlier tick (a late peer is
-//            alive): the full wait again.
+//            came: kUnmatched), or its writers' liveliness lapsed (the alive count fell
+//            to 0: the process was stopped or killed, and its writer's liveliness lease,
+//            far shorter than the participant lease, ran out: kLapsed; seen also in the
+//            middle of a wait, which then ends), or timeouts_to_gone ticks in a row
+//            waited the full wait and heard nothing at all from it (kSilent);
+//   present  a writer matched that was not before (the matched count rose), a writer's
+//            liveliness came back (the alive count rose), or any new sample of the
+//            input arrived, even one for an earlier tick (a late peer is alive): the
+//            full wait again.
+//
+// Why liveliness: a process that is merely slow (a loaded machine) keeps asserting its
+// liveliness from a middleware thread, and keeps the full wait; one that is stopped or
+// dead cannot, and is found gone after the lease (0.3 s in configs/qos), not after
+// timeouts_to_gone full waits. So a SIGSTOPped or killed fixture-controller gives SAFE in
+// lockstep before a supervisor restart (0.6-1 s) or a SIGCONT hides it.
 //
 // Per tick, on the control thread:
+//   observe_alive(reader.alive_writers())                     before the wait, and
+//                                                             between slices of it
 //   wait_ns = begin_tick(matched_writers, mailbox.events())   before the wait
 //   end_tick(answered, mailbox.events())                      after it
 // where events is the input mailbox's put() count (avf/core/mailbox.hpp) and answered
@@ -39,11 +51,16 @@ struct ResponderPresenceParams {
 
 class ResponderPresence {
  public:
-  enum class State : std::uint8_t { kPresent, kUnmatched, kSilent };
+  enum class State : std::uint8_t { kPresent, kUnmatched, kSilent, kLapsed };
 
   // Precondition: 0 <= gone_wait_ns <= full_wait_ns, timeouts_to_gone >= 1 (the service's
   // configuration checks them); otherwise aborts (a broken invariant). Starts present.
   void configure(const ResponderPresenceParams& params);
+
+  // The reader's alive writers (liveliness): a fall to 0 makes the peer gone (kLapsed), a
+  // rise makes it present. Only a fall counts, never a count that was 0 from the start: a
+  // writer is matched before its first liveliness assertion arrives. Returns gone().
+  bool observe_alive(std::size_t alive_writers);
 
   // Before the tick's wait: the reader's matched writers and the mailbox's put() count.
   // Returns this tick's wait [ns] (full_wait_ns or gone_wait_ns).
@@ -65,6 +82,7 @@ class ResponderPresence {
   ResponderPresenceParams params_;
   State state_ = State::kPresent;
   std::size_t matched_ = 0;       // matched writers at the previous begin_tick()
+  std::size_t alive_ = 0;         // alive writers at the previous observe_alive()
   std::uint32_t events_ = 0;      // mailbox put() count last seen
   bool seen_events_ = false;      // events_ holds a count read from the mailbox
   std::int64_t timeouts_ = 0;     // full waits in a row that heard nothing

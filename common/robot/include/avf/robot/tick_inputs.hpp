@@ -9,6 +9,9 @@
 //                                   missing (the command first), until complete() or the
 //                                   deadline (one, or one per input: ResponderPresence);
 //                                   or offer_command()/offer_wrench() by hand
+//   wait_watching(...)              the same with each input's deadline from its
+//                                   ResponderPresence, in slices between which each
+//                                   peer's liveliness is looked at again
 //   missed_inputs()                 the kMissed* bits, published with the next state
 //   wait_tick_zero(...)             the handshake on tick 0 before the clock starts
 //
@@ -20,9 +23,12 @@
 
 #include <cstdint>
 
+#include <algorithm>
+
 #include "avf/core/mailbox.hpp"
 #include "avf/core/periodic_loop.hpp"
 #include "avf/robot/driver.hpp"
+#include "avf/robot/responder_presence.hpp"
 
 namespace avf::robot {
 
@@ -96,6 +102,29 @@ class TickInputs {
       } else {
         wrenches.wait_change(we, wrench_deadline_ns);
       }
+    }
+  }
+
+  // wait() with each input's deadline `tick_start_ns` + its presence's wait_ns(), in
+  // slices of `slice_ns`: between two, each presence observes its reader's alive writers
+  // (`command_alive()`, `wrench_alive()`), so that a peer whose liveliness lapses during
+  // a long lockstep wait ends it then, not at its timeout. A real-time wait is shorter
+  // than a slice. The caller runs begin_tick() on both presences first, end_tick() after.
+  template <class Wrench, class CommandAlive, class WrenchAlive>
+  void wait_watching(const Mailbox<FixtureCommandSample>& commands, FixtureCommandSample& command,
+                     const Mailbox<Wrench>& wrenches, Wrench& wrench, std::int64_t tick_start_ns,
+                     ResponderPresence& command_peer, ResponderPresence& wrench_peer, CommandAlive&& command_alive,
+                     WrenchAlive&& wrench_alive, std::int64_t slice_ns) {
+    for (;;) {
+      const std::int64_t command_deadline = tick_start_ns + command_peer.wait_ns();
+      const std::int64_t wrench_deadline = tick_start_ns + wrench_peer.wait_ns();
+      const std::int64_t slice_end = monotonic_ns() + slice_ns;
+      wait(commands, command, wrenches, wrench, std::min(command_deadline, slice_end),
+           std::min(wrench_deadline, slice_end));
+      const std::int64_t now = monotonic_ns();
+      if (!(!have_command_ && now < command_deadline) && !(wrench_missed() && now < wrench_deadline)) return;
+      command_peer.observe_alive(command_alive());
+      wrench_peer.observe_alive(wrench_alive());
     }
   }
 

@@ -10,8 +10,12 @@
 //      (SimulatedSurgeon::rest_at) and the task starts settle_s of simulated time later.
 //      Without an answer (reset_failed) the task starts at once, where the tool is.
 //   2. the surgeon's update: the hand wrench of this tick;
-//   3. during an EMG MVC calibration the forearm contracts fully (drive 1 = its MVC) for
-//      the recording plus 1.5 s (the estimator's settle time) of simulated time;
+//   3. during an EMG MVC calibration the forearm contracts fully (drive 1 = its MVC): from
+//      the tick that took intent-estimator's prompt (MvcPrompt, from the latched
+//      avf/calibration, never from vfctl's command: sim-operator may not have matched vfctl
+//      yet) until the prompt says the recording ended, at most its lead-in + window +
+//      kMvcOverrun_s of simulated time (an estimator that died mid-recording leaves its
+//      prompt latched);
 //   4. the pedal is due on every change and every pedal_period_s of simulated time, the
 //      muscle drive on the first tick and every drive_period_s of simulated time;
 //   5. a task done is reported once (completed_task) and the hand goes idle.
@@ -44,12 +48,23 @@ struct TrialRequest {
   double skill = 0.5;
 };
 
+// intent-estimator's announcement of its calibration recording (avf/calibration, latched):
+// while `contract`, recording `command_id` wants the subject's full contraction; its window
+// opens lead_in_s after the prompt and lasts window_s (of the EMG stream's time, which is
+// simulated time with myo-bridge's sim clock). Not contract: no recording, or a rest one.
+struct MvcPrompt {
+  std::uint64_t command_id = 0;
+  bool contract = false;
+  double lead_in_s = 0;
+  double window_s = 0;
+};
+
 // One RobotState as the runner needs it, and what reached the control side since the last.
 struct TrialTick {
   SurgeonInput state;
   std::uint32_t pose_resets = 0;          // RobotState.pose_resets
   const TrialRequest* request = nullptr;  // a new request, taken this tick (else null)
-  double mvc_s = 0;                       // an MVC calibration of this length began [s] (else 0)
+  const MvcPrompt* prompt = nullptr;      // a new calibration prompt, taken this tick (else null)
   bool reset_failed = false;              // robot-driver refused the reset or did not answer in time
 };
 
@@ -69,6 +84,10 @@ std::array<path::TaskDefinition, 3> load_tasks(const std::filesystem::path& dir)
 
 class TrialRunner {
  public:
+  // How long past the announced window the contraction may last when the end of the
+  // recording is not heard (the stream lags simulated time by its frames' delivery) [s].
+  static constexpr double kMvcOverrun_s = 1.5;
+
   enum class Start { kNone, kAwaitReset, kSettle };
 
   // Throws config::ConfigError for invalid surgeon parameters. The tasks are kept.
@@ -99,6 +118,7 @@ class TrialRunner {
   std::uint32_t resets_seen_ = 0;
   std::int64_t settle_until_ns_ = 0;
   std::int64_t mvc_until_ns_ = 0;
+  std::uint64_t mvc_command_ = 0;  // the recording contracted for (a prompt taken twice acts once)
   bool pedal_out_ = false;
   std::int64_t next_pedal_ns_ = 0, pedal_period_ns_ = 0;
   std::int64_t next_drive_ns_ = 0;
