@@ -8,6 +8,8 @@
 // Properties checked for a path from_json accepts (path.hpp promises each):
 //   * evaluate() is never NaN for a finite table, the frame is orthonormal within 1e-6;
 //   * project_global() and project_local() return an arc length in [0, L];
+//   * nearest_sample() is the nearest distinct table sample a scan finds (ties to the
+//     lower index), at points near the path, off it and far from it;
 //   * to_json() of it reads back (from_json) and evaluates bit for bit the same.
 // The text is read by config::read_json_file, as the library and vfctl read a path file.
 // Expected errors: config::ConfigError (not JSON), PathError (from_json). Anything else
@@ -15,6 +17,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string>
 
@@ -47,6 +50,22 @@ void check_path(const Path& p) {
   AVF_FUZZ_CHECK(s_global >= 0 && s_global <= L, "project_global outside [0, L]");
   const double s_local = p.project_local(x, 0.3 * L, 0.1 * L);
   AVF_FUZZ_CHECK(s_local >= 0 && s_local <= L, "project_local outside [0, L]");
+
+  const auto& table = p.samples();
+  const long last = static_cast<long>(table.size()) - (p.closed() ? 2 : 1);
+  const Eigen::Vector3d far = table[0].position + Eigen::Vector3d(0.3, -0.2, 0.1);
+  for (const Eigen::Vector3d& y : {x, Eigen::Vector3d(f.position + 0.05 * f.e_b), far}) {
+    long best = 0;
+    double best_d2 = std::numeric_limits<double>::infinity();
+    for (long j = 0; j <= last; ++j) {
+      const double d2 = (table[static_cast<std::size_t>(j)].position - y).squaredNorm();
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best = j;
+      }
+    }
+    AVF_FUZZ_CHECK(p.nearest_sample(y) == best, "nearest_sample is not the nearest table sample");
+  }
 
   // Written and read back: bit for bit the same evaluation.
   const Path q = Path::from_json(nlohmann::json::parse(p.to_json().dump()));

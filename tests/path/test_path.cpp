@@ -219,6 +219,74 @@ TEST(PathProjection, GlobalAgreesWithBruteForce) {
   }
 }
 
+// The nearest table sample by a scan of every distinct sample, ties to the lower index:
+// what Path::nearest_sample promises.
+long scan_nearest(const Path& path, const V& x) {
+  const auto& t = path.samples();
+  const long last = static_cast<long>(t.size()) - (path.closed() ? 2 : 1);
+  long best = 0;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (long j = 0; j <= last; ++j) {
+    const double d2 = (t[static_cast<std::size_t>(j)].position - x).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = j;
+    }
+  }
+  return best;
+}
+
+TEST(PathProjection, NearestSampleIsTheScansAnswerOnOpenClosedAndSelfApproachingPaths) {
+  Turtle loop(V(0.4, 0, 0.2));
+  for (int i = 0; i < 4; ++i) loop.line(0.03).arc(0.005, kPi / 2);
+  // 1e5 samples: a long wavy table, as bench_fixture's.
+  std::vector<Path::Sample> wavy(100001);
+  V p(0.3, -0.1, 0.1);
+  for (std::size_t i = 0; i < wavy.size(); ++i) {
+    const double s = 2e-4 * static_cast<double>(i);
+    const double th = 0.6 * std::sin(2 * kPi * s / 0.05);
+    const V t(std::cos(th), std::sin(th), 0);
+    wavy[i] = {s, p, t, V::UnitZ()};
+    p += 2e-4 * t;
+  }
+  const Path paths[] = {v_shape().table(2e-4, false), loop.table(2e-4, true),
+                        Path::from_samples(std::move(wavy), false),
+                        // Two samples, and one leaf's worth: the smallest trees.
+                        Path::from_samples({{0, V(0, 0, 0), V::UnitX(), V::UnitZ()},
+                                            {1e-3, V(1e-3, 0, 0), V::UnitX(), V::UnitZ()}}, false)};
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<double> u01(0, 1);
+  int points = 0;
+  for (const Path& path : paths) {
+    V lo = path.samples()[0].position, hi = lo;
+    for (const auto& q : path.samples()) {
+      lo = lo.cwiseMin(q.position);
+      hi = hi.cwiseMax(q.position);
+    }
+    // Near the path (where the fixture asks), anywhere in its box grown by 2 cm, and far.
+    for (int i = 0; i < 400; ++i) {
+      V x;
+      if (i % 3 == 0) {
+        const auto& q = path.samples()[static_cast<std::size_t>(u01(rng) * static_cast<double>(path.samples().size() - 1))];
+        x = q.position + 2e-3 * V(u01(rng) - 0.5, u01(rng) - 0.5, u01(rng) - 0.5);
+      } else if (i % 3 == 1) {
+        x = (lo - V::Constant(0.02)) + (hi - lo + V::Constant(0.04)).cwiseProduct(V(u01(rng), u01(rng), u01(rng)));
+      } else {
+        x = 0.5 * (lo + hi) + 10.0 * V(u01(rng) - 0.5, u01(rng) - 0.5, u01(rng) - 0.5);
+      }
+      ASSERT_EQ(path.nearest_sample(x), scan_nearest(path, x)) << "path " << (&path - paths) << " point " << i;
+      ++points;
+    }
+  }
+  EXPECT_EQ(points, 1600);
+  // Exact ties go to the lower index: a point equidistant from both samples of a segment.
+  const Path& two = paths[3];
+  EXPECT_EQ(two.nearest_sample(V(0.5e-3, 1e-3, 0)), 0);
+  EXPECT_EQ(two.nearest_sample(V(0.9e-3, 0, 0)), 1);
+  EXPECT_EQ(two.nearest_sample(V(std::nan(""), 0, 0)), 0);
+  EXPECT_EQ(Path().nearest_sample(V(0, 0, 0)), 0);
+}
+
 TEST(PathProjection, LocalFindsTheFootFromAnywhereInItsWindow) {
   auto helix = [](double th) { return V(0.4 + 0.03 * std::cos(th), 0.03 * std::sin(th), 0.1 + 0.004 * th); };
   const Path path = Path::fit(demo_along(helix, [](double) { return V(0.1, 0.2, 1); }, 0, 3 * kPi, 7000), FitOptions{});

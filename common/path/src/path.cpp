@@ -236,39 +236,84 @@ double Path::project_local(const Eigen::Vector3d& x, double s_guess, double wind
 double Path::project_global(const Eigen::Vector3d& x) const {
   if (samples_.empty() || !x.allFinite()) return 0.0;
   const long n = static_cast<long>(samples_.size()) - 1;
-  const long last = closed_ ? n - 1 : n;  // distinct samples 0..last
-  // Blocks of B samples: every sample of a block lies within `reach` of its centre
-  // (chord <= arc, checked when the table was built), so |x - centre| - reach bounds the
-  // block from below and only blocks that can beat the best centre are scanned.
-  constexpr long B = 32;
-  const double reach = (B / 2 + 1) * table_step_ * (1.0 + 1e-5);
-  auto dist2 = [&](long j) { return (samples_[static_cast<std::size_t>(j)].position - x).squaredNorm(); };
-  auto centre_of = [&](long start) { return std::min(start + B / 2, last); };
-  long best = 0;
-  double best_d2 = std::numeric_limits<double>::infinity();
-  for (long start = 0; start <= last; start += B) {
-    const long c = centre_of(start);
-    const double d2 = dist2(c);
-    if (d2 < best_d2) {
-      best_d2 = d2;
-      best = c;
-    }
-  }
-  for (long start = 0; start <= last; start += B) {
-    const double bound = std::sqrt(dist2(centre_of(start))) - reach;
-    if (bound > 0 && bound * bound >= best_d2) continue;
-    const long end = std::min(start + B - 1, last);
-    for (long j = start; j <= end; ++j) {
-      const double d2 = dist2(j);
-      if (d2 < best_d2) {
-        best_d2 = d2;
-        best = j;
-      }
-    }
-  }
+  const long best = nearest_sample(x);
   const long lo = closed_ ? best - 1 : 0;
   const long hi = closed_ ? best + 1 : n;
   return normalise(refine_near(best, lo, hi, x));
+}
+
+long Path::nearest_sample(const Eigen::Vector3d& x) const {
+  if (sphere_tree_.empty() || !x.allFinite()) return 0;
+  // Depth first, the nearer child first, so that the best distance falls fast and most
+  // spheres are pruned by their lower bound |x - centre| - radius.
+  std::int32_t stack[kSphereStack];
+  int top = 0;
+  stack[top++] = 0;
+  long best = 0;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  auto lower_bound = [&](const Sphere& q) { return (q.centre - x).norm() - q.radius; };
+  while (top > 0) {
+    const Sphere& q = sphere_tree_[static_cast<std::size_t>(stack[--top])];
+    const double bound = lower_bound(q);
+    // Not pruned when it could hold a sample as near as the best: ties go to the lower
+    // index, whichever sphere is searched first.
+    if (bound > 0 && bound * bound > best_d2) continue;
+    if (q.left < 0) {
+      for (long j = q.first; j <= q.last; ++j) {
+        const double d2 = (samples_[static_cast<std::size_t>(j)].position - x).squaredNorm();
+        if (d2 < best_d2 || (d2 == best_d2 && j < best)) {
+          best_d2 = d2;
+          best = j;
+        }
+      }
+      continue;
+    }
+    const std::int32_t a = q.left, b = q.right;
+    const bool a_nearer = lower_bound(sphere_tree_[static_cast<std::size_t>(a)]) <=
+                          lower_bound(sphere_tree_[static_cast<std::size_t>(b)]);
+    stack[top++] = a_nearer ? b : a;  // popped last
+    stack[top++] = a_nearer ? a : b;
+  }
+  return best;
+}
+
+void Path::build_sphere_tree() {
+  sphere_tree_.clear();
+  if (samples_.empty()) return;
+  const long n = static_cast<long>(samples_.size()) - 1;
+  const long last = closed_ && n > 0 ? n - 1 : n;  // distinct samples 0..last
+  sphere_tree_.reserve(2 * static_cast<std::size_t>(last / kSphereLeaf + 1));
+  build_spheres(0, static_cast<std::int32_t>(last));
+}
+
+std::int32_t Path::build_spheres(std::int32_t first, std::int32_t last) {
+  const auto at = [&](std::int32_t j) -> const Eigen::Vector3d& {
+    return samples_[static_cast<std::size_t>(j)].position;
+  };
+  Eigen::Vector3d lo = at(first), hi = at(first);
+  for (std::int32_t j = first + 1; j <= last; ++j) {
+    lo = lo.cwiseMin(at(j));
+    hi = hi.cwiseMax(at(j));
+  }
+  Sphere q;
+  q.centre = 0.5 * (lo + hi);
+  double r2 = 0;
+  for (std::int32_t j = first; j <= last; ++j) r2 = std::max(r2, (at(j) - q.centre).squaredNorm());
+  // A relative margin far above the rounding of |x - centre| (a few 1e-16) and 1 pm: the
+  // bound never exceeds the true distance of a sample inside.
+  q.radius = std::sqrt(r2) * (1.0 + 1e-9) + 1e-12;
+  q.first = first;
+  q.last = last;
+  const auto index = static_cast<std::int32_t>(sphere_tree_.size());
+  sphere_tree_.push_back(q);
+  if (last - first + 1 > kSphereLeaf) {
+    const std::int32_t mid = first + (last - first) / 2;
+    const std::int32_t left = build_spheres(first, mid);
+    const std::int32_t right = build_spheres(mid + 1, last);
+    sphere_tree_[static_cast<std::size_t>(index)].left = left;
+    sphere_tree_[static_cast<std::size_t>(index)].right = right;
+  }
+  return index;
 }
 
 // ---- builders ------------------------------------------------------------------------
@@ -348,6 +393,7 @@ Path Path::sample_spline(Spline spline, bool closed, double table_step, double m
     path.closed_ = closed;
   }
   path.spline_ = std::move(spline);
+  path.build_sphere_tree();
   return path;
 }
 
@@ -363,6 +409,9 @@ Path Path::from_spline(const Spline& spline, double length, bool closed, double 
 Path Path::from_samples(std::vector<Sample> samples, bool closed) {
   if (samples.size() < 2) {
     throw PathError("table has " + std::to_string(samples.size()) + " samples, at least 2 are needed");
+  }
+  if (static_cast<double>(samples.size() - 1) > kMaxTableIntervals) {
+    throw PathError("table has " + std::to_string(samples.size()) + " samples, more than 10^7 + 1");
   }
   const std::size_t n = samples.size() - 1;
   auto where = [](std::size_t k) { return "table sample " + std::to_string(k) + ": "; };
@@ -418,6 +467,7 @@ Path Path::from_samples(std::vector<Sample> samples, bool closed) {
   path.table_step_ = step;
   path.inv_step_ = static_cast<double>(n) / L;
   path.closed_ = closed;
+  path.build_sphere_tree();
   return path;
 }
 

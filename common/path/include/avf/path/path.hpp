@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include <cstddef>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -106,10 +107,16 @@ class Path {
   // the window this is the closest point in the window. The result is clamped to the
   // window and, on open paths, to [0, L]. Non-finite x returns normalise(s_guess).
   double project_local(const Eigen::Vector3d& x, double s_guess, double window) const;
-  // Arc length of the closest point over the whole path ((re)initialisation): the exact
-  // nearest table sample (block scan with a lower bound per block), refined on the two
-  // segments beside it. O(N / 32 + 32) typically.
+  // Arc length of the closest point over the whole path ((re)initialisation, and every
+  // tick while the clutch is open): the exact nearest table sample (nearest_sample),
+  // refined on the two segments beside it. O(log N) for a point near the path.
   double project_global(const Eigen::Vector3d& x) const;
+  // Index of the table sample nearest x over the whole path, exactly as a scan of every
+  // distinct sample would find it (a closed path's last sample is its first), ties to the
+  // lower index; 0 for an empty path or a non-finite x. A branch-and-bound search of a
+  // hierarchy of bounding spheres built with the table: it visits O(log N) nodes for a
+  // point near the path, more for one equidistant from many parts of it (at worst all).
+  long nearest_sample(const Eigen::Vector3d& x) const;
 
   // The sampled arc-length table (equally spaced in s, first at 0, last at length).
   struct Sample {
@@ -158,6 +165,23 @@ class Path {
   void closest_on_segment(long j, const Eigen::Vector3d& x, double& tau, double& d2) const;
   // Best point on the segments beside sample j that lie in [lo, hi]; unwrapped s.
   double refine_near(long j, long lo, long hi, const Eigen::Vector3d& x) const;
+  // Builds sphere_tree_ over the distinct samples; called by every builder of the table.
+  void build_sphere_tree();
+  std::int32_t build_spheres(std::int32_t first, std::int32_t last);
+
+  // One node of the bounding-sphere hierarchy: samples [first, last] lie within radius of
+  // centre (the radius is inflated so that rounding never prunes the nearest sample);
+  // left < 0 for a leaf, else the children are nodes left and right, halving the range.
+  struct Sphere {
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    double radius = 0;
+    std::int32_t first = 0, last = 0, left = -1, right = -1;
+  };
+  static constexpr std::int32_t kSphereLeaf = 8;  // at most this many samples in a leaf
+  // The search's stack holds at most depth + 1 nodes; a balanced tree over 2^31 samples
+  // in leaves of 8 is 28 deep.
+  static constexpr int kSphereStack = 64;
+  std::vector<Sphere> sphere_tree_;  // node 0 is the root
 
   std::vector<Sample> samples_;
   Spline spline_;
