@@ -64,6 +64,18 @@ add_subdirectory(common)
 add_subdirectory(services)
 add_subdirectory(deploy)
 
+# What the simulated lab runs, and all deploy/run-sim-lab.sh builds: every service, vfctl
+# and the supervisor, without the tests and benchmarks (`cmake --build build --target
+# avf-lab`).
+add_custom_target(avf-lab)
+foreach(svc IN LISTS AVF_SYSTEMD_SERVICES)
+  add_dependencies(avf-lab avf-${svc})
+endforeach()
+add_dependencies(avf-lab avf-vfctl avf-supervisor)
+if(TARGET avf-supervisor-bin-links)
+  add_dependencies(avf-lab avf-supervisor-bin-links)
+endif()
+
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/avf/configs)
 
 if(AVF_BUILD_TESTS)

@@ -38,7 +38,9 @@ done
 [[ $trial_timeout =~ ^[1-9][0-9]*$ ]] || { echo "run-sim-lab: --trial-timeout must be whole seconds" >&2; exit 2; }
 
 started=$(date +%s)
-[ $build_it -eq 1 ] && "$root/deploy/build.sh" "$build"
+# Only what the lab runs (the services, vfctl, the supervisor): the tests and benchmarks
+# are deploy/run-tests.sh's.
+[ $build_it -eq 1 ] && "$root/deploy/build.sh" --target avf-lab "$build"
 bin=$build/bin
 vf() { "$bin/vfctl" "$@"; }
 
