@@ -11,16 +11,19 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 sanitize=1
 [ "${1:-}" = "--no-sanitize" ] && sanitize=0
 build=$root/build-ci
+t0=$(date +%s)
+# A stage's header with the wall time so far: where the suite's time goes (issue 17).
+stage() { echo "== $* [$(( $(date +%s) - t0 )) s]"; }
 "$root/deploy/build.sh" "$build" -DAVF_WERROR=ON
 
 # A stale simulated lab or killed test leaves Fast DDS shared-memory files behind.
 command -v fastdds > /dev/null && fastdds shm clean > /dev/null 2>&1 || true
 
-echo "== ctest -j2"
+stage "ctest -j2"
 # The soak's short form (label soak) is run by hand for now: docs/reliability.md, Soak.
 (cd "$build" && ctest -j2 --output-on-failure --timeout 300 -LE soak)
 
-echo "== cmake --install into a scratch prefix"
+stage "cmake --install into a scratch prefix"
 prefix=$(mktemp -d)
 cmake --install "$build" --prefix "$prefix" > "$build/install.log"
 for f in bin/avf-robot-driver bin/avf-supervisor bin/vfctl share/avf/configs/qos/avf_qos.xml \
@@ -32,7 +35,7 @@ rm -rf "$prefix"
 echo "install: ok"
 
 if [ $sanitize -eq 1 ]; then
-  echo "== unit tests under address + undefined-behaviour sanitizers"
+  stage "unit tests under address + undefined-behaviour sanitizers"
   asan=$root/build-asan
   # The gtest executables of the libraries; the allocation-counting tests replace
   # operator new and are left to the plain build.
@@ -54,7 +57,7 @@ if [ $sanitize -eq 1 ]; then
     (cd "$asan" && LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp" "./bin/$t" --gtest_brief=1 "${filter[@]}")
   done
 
-  echo "== hand-offs and the logger's queue under the thread sanitizer"
+  stage "hand-offs and the logger's queue under the thread sanitizer"
   tsan=$root/build-tsan
   # Mailbox and Latest (avf_core_tests: a writer and a reader racing on purpose), the
   # fixture-controller's path hand-off and telemetry queue (avf_fixture_tests), the
@@ -69,10 +72,10 @@ if [ $sanitize -eq 1 ]; then
     (cd "$tsan" && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" "./bin/$t" --gtest_brief=1)
   done
 
-  echo "== fuzz targets under address + undefined-behaviour sanitizers (build-fuzz/): every saved finding once, then 20 s each"
+  stage "fuzz targets under address + undefined-behaviour sanitizers (build-fuzz/): every saved finding once, then 20 s each"
   # The saved findings (tests/fuzz/crashes/) first: a regression fails in seconds, before
   # the runs. Either exits 1 on a finding, and `set -e` ends the test command with it.
   "$root/deploy/run-fuzz.sh" --reproduce --jobs "$(nproc)"
   "$root/deploy/run-fuzz.sh" --no-build --seconds 20 --fresh
 fi
-echo "run-tests: all passed"
+echo "run-tests: all passed in $(( $(date +%s) - t0 )) s"
