@@ -162,9 +162,7 @@ void run(ServiceContext& ctx, sim::OperatorParams& p) {
   msg::SessionCommand stop_command;
   ctx.ready(p.autostart > 0 ? "autostart task " + std::to_string(p.autostart) : "idle: waiting for a trial");
   std::string shown;
-  constexpr std::int64_t kFaultResetPeriod_ns = 2'000'000'000;  // a refused reset is asked again
-  std::int64_t last_fault_reset_ns = monotonic_ns() - kFaultResetPeriod_ns;
-  bool fault_reset_reported = true;
+  sim::FaultReset fault_reset;  // a refused reset is asked again every 2 s
   while (!ctx.stop_requested()) {
     ctx.wait_for_stop(std::chrono::milliseconds(5));
     const std::int64_t now = monotonic_ns();
@@ -175,17 +173,13 @@ void run(ServiceContext& ctx, sim::OperatorParams& p) {
     // The robot in FAULT between trials (experiment-logger aborted the trial and starts no
     // other): the simulated staff put the robot back at its start pose, as a lab's would
     // put the tool back through the trocar (docs/sim-operator.md, "A FAULT").
-    if (robot_fault.load() && session_trial.load() == 0 && !reset_wait.waiting() &&
-        now - last_fault_reset_ns > kFaultResetPeriod_ns) {
-      last_fault_reset_ns = now;
+    if (fault_reset.due(now, robot_fault.load(), session_trial.load() != 0, reset_wait.waiting())) {
       msg::SessionCommand c = command(msg::COMMAND_SIM_RESET_ROBOT, "robot-driver", fault_reset_reply);
       c.stamp_ns(wall_clock_ns());
       command_writer.write(c);
-      fault_reset_reported = false;
       ctx.log().warn("robot-driver is in FAULT with no trial running: asking it to reset the robot");
     }
-    if (const auto r = fault_reset_reply.reply(); r && !fault_reset_reported) {
-      fault_reset_reported = true;
+    if (const auto r = fault_reset_reply.reply(); fault_reset.take_report(r.has_value())) {
       (r->ok ? ctx.log().info("robot-driver: {}", r->message) : ctx.log().warn("robot-driver: {}", r->message));
     }
     if (reset_wanted.exchange(false)) {

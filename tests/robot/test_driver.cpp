@@ -89,6 +89,16 @@ struct DriverTest : ::testing::Test {
     qd(j) = speed;
     plant.reset(plant.state().q, qd);
   }
+  // After one FAULT has cleared: 300 ticks with the enable and force `f` make the driver
+  // ACTIVE again, rendering `f` with the trocar held, and no torque was ever non-finite.
+  void expect_back_in_control(const Eigen::Vector3d& f) {
+    ticks(300, &f, true);
+    EXPECT_EQ(driver.mode(), DriverMode::kActive);
+    EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12);
+    EXPECT_LT(driver.snapshot().trocar_error.norm(), 0.002);
+    EXPECT_EQ(driver.counters().fault_entries, 1u);
+    EXPECT_EQ(backend.non_finite_writes, 0);
+  }
 };
 
 TEST_F(DriverTest, StartsOnlyWithTheToolInTheTrocar) {
@@ -228,12 +238,7 @@ TEST_F(DriverTest, TooFastAJointIsAFaultWithGravityAndDampingOnly) {
   ticks(1, &f, false);
   EXPECT_EQ(driver.mode(), DriverMode::kIdle);
   // Back in control: the trocar holds and the fixture force returns with the enable.
-  ticks(300, &f, true);
-  EXPECT_EQ(driver.mode(), DriverMode::kActive);
-  EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12);
-  EXPECT_LT(driver.snapshot().trocar_error.norm(), 0.002);
-  EXPECT_EQ(driver.counters().fault_entries, 1u);
-  EXPECT_EQ(backend.non_finite_writes, 0);
+  expect_back_in_control(f);
 }
 
 TEST_F(DriverTest, AFaultThatMovedTheToolOutOfTheTrocarDoesNotClear) {
@@ -277,12 +282,7 @@ TEST_F(DriverTest, AStuckFaultNamesItsCauseAndASimulatedRestartClearsIt) {
   EXPECT_EQ(driver.counters().fault_clears, 1u);
   EXPECT_LT(driver.trocar_miss(driver.trocar_point()), 0.1 * params.trocar_max_start_error);
   const Eigen::Vector3d f(1.0, 0.0, 0.0);
-  ticks(300, &f, true);
-  EXPECT_EQ(driver.mode(), DriverMode::kActive);
-  EXPECT_NEAR((applied() - f).norm(), 0.0, 1e-12);
-  EXPECT_LT(driver.snapshot().trocar_error.norm(), 0.002);
-  EXPECT_EQ(driver.counters().fault_entries, 1u);
-  EXPECT_EQ(backend.non_finite_writes, 0);
+  expect_back_in_control(f);
 }
 
 TEST_F(DriverTest, NoTorqueJumpsNotEvenIntoAFault) {

@@ -179,12 +179,6 @@ TEST(TickInputs, WaitWithADeadlinePerInputEndsAtTheLastDeadlineOfWhatIsMissing) 
   EXPECT_LT(took, 500 * kMs);
 }
 
-}  // namespace
-}  // namespace avf::robot
-
-namespace avf::robot {
-namespace {
-
 // wait_watching: a command peer whose liveliness lapses in the middle of a long (lockstep)
 // wait ends it at the next slice, not at its 10 s timeout; the wrench, from a live peer,
 // is still taken.

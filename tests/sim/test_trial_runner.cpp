@@ -271,6 +271,22 @@ TEST(ResetWait, FallsBackAfterTheTimeoutOrOnARefusal) {
   EXPECT_EQ(w.poll(30 * kSecond, true, false), ResetWait::Result::kRefused);
 }
 
+TEST(FaultReset, AsksAtOnceThenEveryPeriodOnlyInAFaultBetweenTrials) {
+  FaultReset r;
+  r.configure(2.0);
+  EXPECT_FALSE(r.due(1 * kSecond, false, false, false));  // no FAULT
+  EXPECT_FALSE(r.due(1 * kSecond, true, true, false));    // a trial runs (the logger aborts it first)
+  EXPECT_FALSE(r.due(1 * kSecond, true, false, true));    // a trial's own reset is awaited
+  EXPECT_TRUE(r.due(1 * kSecond, true, false, false));    // at once
+  EXPECT_FALSE(r.take_report(false));                     // no answer yet
+  EXPECT_TRUE(r.take_report(true));                       // the answer, reported once
+  EXPECT_FALSE(r.take_report(true));
+  EXPECT_FALSE(r.due(3 * kSecond, true, false, false));   // refused: asked again only after 2 s
+  EXPECT_TRUE(r.due(3 * kSecond + 1, true, false, false));
+  EXPECT_TRUE(r.take_report(true));                       // the second request's answer
+  EXPECT_FALSE(r.due(10 * kSecond, false, false, false)); // the FAULT cleared
+}
+
 // Polls a stop retry every 5 ms (the service's loop) from t = 0 until it ends or `until`;
 // the times it sent at [s] and how it ended.
 struct RetryRun {

@@ -144,12 +144,12 @@ std::string Driver::start() {
   return "";
 }
 
-void Driver::reset_stages() {
+void Driver::reset_stages(const Eigen::Vector3d& f_ramping) {
   estimator_.reset(k_);
-  safety_.reset();
+  safety_.reset(f_ramping);
   out_ = ControllerOutput{};
   estimate_ = ForceEstimate{};
-  snap_.applied_f_ve.setZero();
+  snap_.applied_f_ve = f_ramping;
   snap_.enabled = false;
   mode_ = DriverMode::kIdle;
   safe_ = false;
@@ -189,10 +189,8 @@ std::string_view Driver::restart() {
   if (!controller_.reset(k_, trocar)) return refuse("the controller could not take the new pose as reference");
   // An IDLE fixture force still ramping out (a pedal released a few ticks ago) ramps on
   // from where it is: zeroing it here would be a step beyond the rate limit.
-  const Eigen::Vector3d f_ramping = snap_.applied_f_ve;
-  reset_stages();
-  safety_.reset(f_ramping);
-  snap_.applied_f_ve = f_ramping;
+  const Eigen::Vector3d f_ramping = snap_.applied_f_ve;  // a copy: reset_stages() sets it
+  reset_stages(f_ramping);
   consecutive_read_failures_ = 0;
   if (was_fault) ++counters_.fault_clears;
   return {};

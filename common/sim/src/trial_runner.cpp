@@ -124,6 +124,21 @@ ResetWait::Result ResetWait::poll(std::int64_t now_ns, bool answered, bool ok) {
   return Result::kWaiting;
 }
 
+bool FaultReset::due(std::int64_t now_ns, bool robot_fault, bool trial_running, bool trial_reset_waiting) {
+  if (!robot_fault || trial_running || trial_reset_waiting) return false;
+  if (sent_ && now_ns - last_sent_ns_ <= period_ns_) return false;
+  sent_ = true;
+  last_sent_ns_ = now_ns;
+  reported_ = false;
+  return true;
+}
+
+bool FaultReset::take_report(bool answered) {
+  if (reported_ || !answered) return false;
+  reported_ = true;
+  return true;
+}
+
 void StopRetry::begin(std::int64_t now_ns, std::uint32_t trial) {
   active_ = true;
   next_ns_ = now_ns;

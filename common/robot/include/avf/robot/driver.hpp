@@ -200,8 +200,10 @@ class Driver {
   FaultCause fault_cause_;
   std::uint64_t seq_ = 0;
 
-  // The estimate, the limits and the mode from the current pose (start and restart).
-  void reset_stages();
+  // The estimate, the limits and the mode from the current pose (start and restart);
+  // the applied fixture force ramps on from `f_ramping` (restart: an IDLE force still
+  // ramping out), zero at start.
+  void reset_stages(const Eigen::Vector3d& f_ramping = Eigen::Vector3d::Zero());
 };
 
 }  // namespace avf::robot

@@ -179,6 +179,25 @@ class ResetWait {
   bool waiting_ = false;
 };
 
+// The simulated staff's answer to a FAULT between trials (docs/sim-operator.md, "A
+// FAULT"): while the robot is in FAULT, no trial runs (experiment-logger aborted it and
+// starts none) and no trial's reset is awaited, COMMAND_SIM_RESET_ROBOT is due at once
+// and again every period_s until the FAULT is gone (a reset refused, e.g. with the pedal
+// still pressed, is asked again). Each request's answer is reported once.
+class FaultReset {
+ public:
+  void configure(double period_s) { period_ns_ = static_cast<std::int64_t>(period_s * 1e9); }
+  // True if a reset is to be sent now (then it counts as sent at `now_ns`).
+  bool due(std::int64_t now_ns, bool robot_fault, bool trial_running, bool trial_reset_waiting);
+  // True once per request sent, when its answer has come (`answered`): report it.
+  bool take_report(bool answered);
+
+ private:
+  std::int64_t period_ns_ = 2'000'000'000, last_sent_ns_ = 0;
+  bool sent_ = false;       // a request was ever sent (the first is due at once)
+  bool reported_ = true;    // the last request's answer was reported
+};
+
 // COMMAND_TRIAL_STOP to experiment-logger, sent at once and again every retry_s until it
 // answers (a logger that has just been restarted may not hear the first), at most
 // kMaxSends times; given up when the session moved on (the trial is no longer the active
