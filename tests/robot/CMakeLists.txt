@@ -20,6 +20,7 @@ add_executable(avf_robot_tests
 target_link_libraries(avf_robot_tests PRIVATE avf_robot GTest::gtest_main avf_warnings)
 target_compile_definitions(avf_robot_tests PRIVATE
   AVF_ROBOT_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  AVF_FUZZ_CRASHES="${PROJECT_SOURCE_DIR}/tests/fuzz/crashes"
   AVF_ROBOT_URDF="${PROJECT_SOURCE_DIR}/configs/robot/miro_like.urdf")
 gtest_discover_tests(avf_robot_tests PROPERTIES LABELS unit)
 

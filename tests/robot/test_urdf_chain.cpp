@@ -314,6 +314,37 @@ TEST(UrdfPhysicalChecks, TheChainIsTheOneNamed) {
   EXPECT_TRUE(names(refusal("good_rp.urdf", "tcp", "link1"), {"'link1'", "not below", "'tcp'"}));
 }
 
+// Found by fuzz_urdf (docs/reliability.md, Fuzzing, finding 11): TinyXML read past the
+// end of a text that ended in a UTF-8 lead byte. Such a text is refused before urdfdom
+// sees it, naming the first bad byte; UTF-8 that is well formed (a comment in German, a
+// byte-order mark) still loads.
+TEST(UrdfChain, TextThatIsNotUtf8IsRefusedBeforeTheParser) {
+  std::ifstream in(data("good_rp.urdf"));
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string good = buffer.str();
+  ASSERT_FALSE(good.empty());
+  const std::string robot_tag = "<robot";
+  const std::size_t at = good.find(robot_tag);
+  ASSERT_NE(at, std::string::npos);
+  const std::string commented = "\xef\xbb\xbf" + good.substr(0, at) + "<!-- Gelenkachse f\xc3\xbcr den Test -->" +
+                                good.substr(at);
+  EXPECT_EQ(urdf_chain_from_string(commented, "base_link", "tcp").chain.getNrOfJoints(), 2u);
+
+  EXPECT_TRUE(names(refusal_of_text(good + "\xc0\xf5\xcb", "base_link", "tcp"),
+                    {"not UTF-8 text", "byte offset " + std::to_string(good.size()), "byte 0xc0 cannot start"}));
+  EXPECT_TRUE(names(refusal_of_text(good + "<!-- \xf0\x9f", "base_link", "tcp"),
+                    {"not UTF-8 text", "the text ends inside the 4-byte sequence"}));
+  EXPECT_TRUE(names(refusal_of_text(good.substr(0, at) + std::string(1, '\0') + good.substr(at), "base_link", "tcp"),
+                    {"not UTF-8 text", "byte offset " + std::to_string(at), "a NUL byte"}));
+  // The saved input of the finding itself.
+  std::ifstream finding(std::string(AVF_FUZZ_CRASHES) + "/urdf/tinyxml_heap_overread.urdf", std::ios::binary);
+  ASSERT_TRUE(finding.good());
+  std::stringstream finding_text;
+  finding_text << finding.rdbuf();
+  EXPECT_TRUE(names(refusal_of_text(finding_text.str(), "base_link", "tcp"), {"not UTF-8 text", "byte offset"}));
+}
+
 // Found by fuzz_urdf (docs/reliability.md, Fuzzing, finding 3): urdfdom accepts a joint
 // whose child is its own parent, or any loop of links below the root; the walk from the
 // tip up to the base never ended (robot-driver hung at start). Refused, naming the link.

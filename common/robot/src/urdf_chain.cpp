@@ -1,5 +1,7 @@
 #include "avf/robot/urdf_chain.hpp"
 
+#include "avf/core/utf8.hpp"
+
 #include <console_bridge/console.h>
 #include <kdl/chaindynparam.hpp>
 #include <urdf_parser/urdf_parser.h>
@@ -406,6 +408,12 @@ UrdfChain urdf_chain_from_string(const std::string& urdf_xml, const std::string&
     throw UrdfError({{Subject::kDocument, "the document is " + std::to_string(urdf_xml.size()) +
                                               " bytes, more than the " + std::to_string(kMaxUrdfBytes >> 20) +
                                               " MiB a robot description may have"}});
+  }
+  // TinyXML trusts a UTF-8 lead byte and can read past the end of the text when one
+  // ends it (docs/reliability.md, finding 11): only well-formed UTF-8 reaches urdfdom.
+  if (const auto bad = first_utf8_error(urdf_xml)) {
+    throw UrdfError({{Subject::kDocument, "the document is not UTF-8 text: at byte offset " +
+                                              std::to_string(bad->offset) + ", " + bad->reason}});
   }
   urdf::ModelInterfaceSharedPtr model;
   std::vector<UrdfProblem> problems;
