@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The whole test suite: installs the dependencies, builds with warnings as errors, runs
-# every test with ctest -j2, checks `cmake --install`, runs the unit tests again under
-# the address and undefined-behaviour sanitizers, and the tests of the code where threads
-# meet (the real-time hand-offs, the logger's queue and writer) under the thread sanitizer,
-# and the libFuzzer targets for 20 s each (deploy/run-fuzz.sh).
+# every test with ctest -j2, checks `cmake --install`, builds one clang tree with the
+# address and undefined-behaviour sanitizers for the libFuzzer targets and the unit tests
+# (deploy/run-fuzz.sh: the saved findings, the unit tests, 20 s per fuzz target), and runs
+# the tests of the code where threads meet (the real-time hand-offs, the logger's queue and
+# writer) under the thread sanitizer.
 #
 # usage: deploy/run-tests.sh [--no-sanitize]
 set -euo pipefail
@@ -14,7 +15,10 @@ build=$root/build-ci
 t0=$(date +%s)
 # A stage's header with the wall time so far: where the suite's time goes (issue 17).
 stage() { echo "== $* [$(( $(date +%s) - t0 )) s]"; }
-"$root/deploy/build.sh" "$build" -DAVF_WERROR=ON
+# Optimised as the lab's build (-O2, NDEBUG) but without debug information, which costs a
+# third of the compile time and no test reads.
+"$root/deploy/build.sh" "$build" -DAVF_WERROR=ON "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -DNDEBUG" \
+  "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -DNDEBUG"
 
 # A stale simulated lab or killed test leaves Fast DDS shared-memory files behind.
 command -v fastdds > /dev/null && fastdds shm clean > /dev/null 2>&1 || true
@@ -35,14 +39,23 @@ rm -rf "$prefix"
 echo "install: ok"
 
 if [ $sanitize -eq 1 ]; then
-  stage "unit tests under address + undefined-behaviour sanitizers"
-  asan=$root/build-asan
+  # One clang tree (build-fuzz/, deploy/run-fuzz.sh) holds the fuzz targets and the unit
+  # tests, every library compiled once with AddressSanitizer, UndefinedBehaviorSanitizer
+  # (an undefined-behaviour report ends the program) and libFuzzer's coverage.
+  fuzz=$root/build-fuzz
+  stage "fuzz targets under address + undefined-behaviour sanitizers (build-fuzz/): every saved finding once"
+  # The saved findings (tests/fuzz/crashes/) first: a regression fails in seconds. Either
+  # run exits 1 on a finding, and `set -e` ends the test command with it.
+  "$root/deploy/run-fuzz.sh" --reproduce --jobs "$(nproc)"
+
+  stage "unit tests under address + undefined-behaviour sanitizers (build-fuzz/)"
   # The gtest executables of the libraries; the allocation-counting tests replace
-  # operator new and are left to the plain build.
+  # operator new and are left to the plain build. A tree configured before the tests were
+  # part of it gets them now.
   unit_targets="avf_core_tests avf_dds_tests avf_path_tests avf_fixture_tests avf_emg_tests avf_robot_tests avf_logger_tests"
-  cmake -S "$root" -B "$asan" -DAVF_SANITIZE=ON -DAVF_WERROR=ON -DAVF_BUILD_BENCHMARKS=OFF > "$asan.configure.log"
+  cmake -S "$root" -B "$fuzz" -DAVF_BUILD_TESTS=ON > "$fuzz/reconfigure.log" 2>&1 || { cat "$fuzz/reconfigure.log"; exit 1; }
   # shellcheck disable=SC2086
-  cmake --build "$asan" -j"$(nproc)" --target $unit_targets
+  cmake --build "$fuzz" -j"$(nproc)" --target $unit_targets
   for t in $unit_targets; do
     echo "-- $t"
     filter=()
@@ -54,8 +67,11 @@ if [ $sanitize -eq 1 ]; then
     # urdfdom leaks the links of a URDF with a joint loop (a shared_ptr cycle), which
     # UrdfChain.ALoopOfJointsIsRefusedNamingTheLink parses on purpose: suppressed, as in
     # the fuzz runs.
-    (cd "$asan" && LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp" "./bin/$t" --gtest_brief=1 "${filter[@]}")
+    (cd "$fuzz" && LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp" "./bin/$t" --gtest_brief=1 "${filter[@]}")
   done
+
+  stage "fuzz targets: 20 s each from the seeds"
+  "$root/deploy/run-fuzz.sh" --no-build --seconds 20 --fresh
 
   stage "hand-offs and the logger's queue under the thread sanitizer"
   tsan=$root/build-tsan
@@ -64,18 +80,13 @@ if [ $sanitize -eq 1 ]; then
   # record queue and the batch writer thread (avf_logger_tests). Only these targets, so
   # the stage stays quick; a data race report fails it (halt_on_error).
   tsan_targets="avf_core_tests avf_fixture_tests avf_logger_tests"
-  cmake -S "$root" -B "$tsan" -DAVF_SANITIZE_THREAD=ON -DAVF_WERROR=ON -DAVF_BUILD_BENCHMARKS=OFF > "$tsan.configure.log"
+  cmake -S "$root" -B "$tsan" -DAVF_SANITIZE_THREAD=ON -DAVF_WERROR=ON -DAVF_BUILD_BENCHMARKS=OFF \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" > "$tsan.configure.log"
   # shellcheck disable=SC2086
   cmake --build "$tsan" -j"$(nproc)" --target $tsan_targets
   for t in $tsan_targets; do
     echo "-- $t (thread sanitizer)"
     (cd "$tsan" && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" "./bin/$t" --gtest_brief=1)
   done
-
-  stage "fuzz targets under address + undefined-behaviour sanitizers (build-fuzz/): every saved finding once, then 20 s each"
-  # The saved findings (tests/fuzz/crashes/) first: a regression fails in seconds, before
-  # the runs. Either exits 1 on a finding, and `set -e` ends the test command with it.
-  "$root/deploy/run-fuzz.sh" --reproduce --jobs "$(nproc)"
-  "$root/deploy/run-fuzz.sh" --no-build --seconds 20 --fresh
 fi
 echo "run-tests: all passed in $(( $(date +%s) - t0 )) s"
