@@ -80,9 +80,37 @@ import json, sys
 m = json.loads(sys.stdin.readline())
 print(int(m["trial_active"]), m["trial_id"], m["session_id"])' 2> /dev/null || echo "? ? ?"
 }
-progress() {  # one line: what the simulated surgeon does, and the simulation rate
+# The trials in the order they run (subject, condition, task), for the progress line's
+# estimate of the time left: each trial is expected to take as long in wall time as the
+# finished ones of its task took (or, before any of them, the finished ones of any task).
+trials=()
+for s in $(seq 1 "$subjects"); do
+  for condition in free vf; do
+    for task in ${tasks//,/ }; do trials+=("$(printf "S%02d" "$s") $task $condition"); done
+  done
+done
+declare -A wall_sum=() wall_n=()
+walls_total=0
+walls_n=0
+expected_wall() {  # expected_wall TASK: seconds, or nothing while no trial has finished
+  if [ -n "${wall_n[$1]:-}" ]; then echo $(( wall_sum[$1] / wall_n[$1] ))
+  elif [ $walls_n -gt 0 ]; then echo $(( walls_total / walls_n ))
+  fi
+}
+time_left() {  # time_left INDEX ELAPSED: "about 4 min 10 s left", from the finished trials
+  local i=$1 elapsed=$2 left=0 e j
+  for (( j = i; j < ${#trials[@]}; j++ )); do
+    read -r _ task _ <<< "${trials[$j]}"
+    e=$(expected_wall "$task")
+    [ -n "$e" ] || { echo "time left: known after the first trial"; return; }
+    if [ "$j" -eq "$i" ]; then left=$(( left + (e > elapsed ? e - elapsed : 0) )); else left=$(( left + e )); fi
+  done
+  if [ $left -ge 60 ]; then echo "about $(( left / 60 )) min $(( left % 60 )) s left"; else echo "about $left s left"; fi
+}
+progress() {  # progress ELAPSED: the simulated trial time and rate, the surgeon, the driver
   vf status --json --wait 1.2 2> /dev/null | python3 -c '
 import json, sys
+elapsed = max(1, int(sys.argv[1]))
 p = {}
 for line in sys.stdin:
     try:
@@ -90,11 +118,16 @@ for line in sys.stdin:
         p[m["name"]] = m
     except Exception:
         pass
-op = p.get("sim-operator", {}).get("status", "?")
-rd = p.get("robot-driver", {})
-rate = rd.get("loop_rate_hz", 0.0)
-mode = rd.get("status", "?")
-print("%-50s | driver %5.0f ticks/s, %s" % (op[:50], rate, mode[:24]))' 2> /dev/null || true
+if "sim-operator" not in p or "robot-driver" not in p:
+    sys.exit(1)  # a heartbeat missed the window: the caller shows the last line again
+so = p["sim-operator"]
+counters = so.get("counters", [])
+if isinstance(counters, dict):
+    counters = [{"name": k, "value": v} for k, v in counters.items()]
+sim_ms = next((c.get("value", 0) for c in counters if c.get("name") == "trial_sim_time_ms"), 0)
+rd = p["robot-driver"]
+print("sim %5.1f s, %4.2fx real time | %-34s | driver %s" % (
+    sim_ms / 1e3, sim_ms / 1e3 / elapsed, so.get("status", "?")[:34], rd.get("status", "?")[:20]))' "$1" 2> /dev/null
 }
 
 # A command can be lost when it is sent while discovery is still reaching the service
@@ -112,6 +145,7 @@ trial_start() {  # trial_start SUBJECT TASK CONDITION
   die "trial start refused: $(cat "$out/trial.out")"
 }
 
+index=0
 for s in $(seq 1 "$subjects"); do
   subject=$(printf "S%02d" "$s")
   echo "== $subject: EMG calibration on the simulated forearm (rest, then maximum contraction)"
@@ -120,22 +154,32 @@ for s in $(seq 1 "$subjects"); do
   for condition in free vf; do
     if [ $condition = free ]; then fixture off; else fixture on; fi
     for task in ${tasks//,/ }; do
-      echo "== $subject, task $task, condition $condition"
+      echo "== $subject, task $task, condition $condition (trial $(( index + 1 )) of ${#trials[@]})"
       trial_start "$subject" "$task" "$condition"
       t0=$(date +%s)
+      shown=""
       while :; do
         read -r active _ _ < <(session_state)
         [ "$active" = 0 ] && break
-        if [ $(( $(date +%s) - t0 )) -ge "$trial_timeout" ]; then
+        elapsed=$(( $(date +%s) - t0 ))
+        if [ $elapsed -ge "$trial_timeout" ]; then
           echo
           echo "run-sim-lab: trial not finished within $trial_timeout s: aborting it" >&2
           vf trial stop --outcome aborted > /dev/null 2>&1 || true
           break
         fi
-        printf "\r  %3ds  %s" $(( $(date +%s) - t0 )) "$(progress)"
+        line=$(progress "$elapsed") && shown=$line
+        printf "\r  %s task %s %s %3ds | %s | %s " "$subject" "$task" "$condition" "$elapsed" \
+          "${shown:-waiting for the heartbeats}" "$(time_left "$index" "$elapsed")"
         sleep 2
       done
-      printf "\r  done in %d s wall%*s\n" $(( $(date +%s) - t0 )) 80 ""
+      wall=$(( $(date +%s) - t0 ))
+      wall_sum[$task]=$(( ${wall_sum[$task]:-0} + wall ))
+      wall_n[$task]=$(( ${wall_n[$task]:-0} + 1 ))
+      walls_total=$(( walls_total + wall ))
+      walls_n=$(( walls_n + 1 ))
+      index=$(( index + 1 ))
+      printf "\r  done in %d s wall%*s\n" "$wall" 150 ""
     done
   done
 done

@@ -13,6 +13,7 @@
 // on vfctl's command, which a just-started vfctl may not have delivered here) reach the
 // listener through Latest boxes and atomics.
 #include <atomic>
+#include <cmath>
 #include <mutex>
 
 #include "avf/core/latest.hpp"
@@ -33,6 +34,8 @@ void run(ServiceContext& ctx, sim::OperatorParams& p) {
   dds::Writer<msg::SessionCommand> command_writer(ctx.participant());
   auto& c_answered = ctx.counter("hand_wrenches_sent");
   auto& c_trials = ctx.counter("trials_completed");
+  // Simulated time of the running trial: deploy/run-sim-lab.sh's progress line (rate, ETA).
+  auto& c_trial_time = ctx.counter("trial_sim_time_ms");
 
   Latest<sim::TrialRequest> request_box;
   std::mutex status_mutex;
@@ -109,6 +112,7 @@ void run(ServiceContext& ctx, sim::OperatorParams& p) {
       completed_task.store(due.completed_task);
     }
     if (runner.ticks() % 100 == 0) {  // the status string for the heartbeat (try-lock: never blocks here)
+      c_trial_time.store(std::llround(1e3 * runner.trial_time_s()));
       std::unique_lock lock(status_mutex, std::try_to_lock);
       if (lock.owns_lock()) status = runner.status();
     }

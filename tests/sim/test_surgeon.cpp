@@ -124,6 +124,29 @@ TEST(Surgeon, TheSameSeedRepeatsExactlyAndAnotherSeedDiffers) {
   EXPECT_GT(ac, 0.01);  // N
 }
 
+// The trial's simulated time (sim-operator's trial_sim_time_ms counter, run-sim-lab's
+// progress line): 0 before a trial, the stamps' advance since its start, 0 after stop().
+TEST(Surgeon, TrialTimeIsTheSimulatedTimeSinceTheStart) {
+  SimulatedSurgeon s;
+  s.configure(subject(3));
+  SurgeonInput in;
+  in.tip_position = Eigen::Vector3d(0.50, 0.0, 0.06);
+  in.stamp_ns = 5'000'000'000;  // the simulation's clock did not start at the trial
+  SurgeonOutput out;
+  s.update(in, out);
+  EXPECT_EQ(s.trial_time_s(), 0.0);
+  const auto t = task(1);
+  s.start(t, in);
+  for (int k = 1; k <= 1500; ++k) {
+    in.stamp_ns = 5'000'000'000 + std::int64_t{k} * 1'000'000;
+    s.update(in, out);
+  }
+  EXPECT_GE(s.trial_time_s(), 1.499 - 1e-9);
+  EXPECT_LE(s.trial_time_s(), 1.500 + 1e-9);
+  s.stop(in);
+  EXPECT_EQ(s.trial_time_s(), 0.0);
+}
+
 TEST(Surgeon, RestAtForgetsEverythingBeforeIt) {
   // What the simulated lab relies on after robot-driver put the robot back at its start
   // pose: rest_at() there, then a trial, gives what a fresh surgeon gives from there.

@@ -111,6 +111,9 @@ class SimulatedSurgeon {
   const std::vector<Mark>& marks() const { return marks_; }
   // "task 2: target 3/6 (mark)" and the like; allocates (not for the control path).
   std::string status() const;
+  // Simulated seconds since the running trial's first state (its duration once done; 0
+  // before a trial).
+  double trial_time_s() const { return !running_ ? 0.0 : done_ ? duration_ : t_; }
 
   // The noise processes on their own, for tests: advance the tremor by dt [s], the drift
   // by a distance ds along the path [m] (both from the main stream).

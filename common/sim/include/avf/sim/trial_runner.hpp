@@ -104,6 +104,7 @@ class TrialRunner {
   std::int64_t pedal_period_ns() const { return pedal_period_ns_; }
   // The surgeon's status ("task 2: target 3/6 (mark)"); allocates.
   std::string status() const { return surgeon_.status(); }
+  double trial_time_s() const { return surgeon_.trial_time_s(); }
 
  private:
   void start_task(const SurgeonInput& measured);
