@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "avf/core/utf8.hpp"
@@ -52,28 +53,22 @@ TEST(Utf8, AsciiAndWellFormedTextPass) {
   EXPECT_FALSE(first_utf8_error("\xf4\x8f\xbf\xbf"));                                 // U+10FFFF, the last
 }
 
+// "OFFSET: REASON" of the first error, or "(valid)".
+std::string error_of(std::string_view text) {
+  const auto e = first_utf8_error(text);
+  return e ? std::to_string(e->offset) + ": " + e->reason : "(valid)";
+}
+
 TEST(Utf8, TheFirstBadByteIsNamedWithItsOffset) {
-  const auto nul = first_utf8_error(std::string("ab\0c", 4));
-  ASSERT_TRUE(nul);
-  EXPECT_EQ(nul->offset, 2u);
-  EXPECT_EQ(nul->reason, "a NUL byte");
+  EXPECT_EQ(error_of(std::string("ab\0c", 4)), "2: a NUL byte");
   // Finding 11's input ended like this: 0xf5 would lead a 4-byte sequence above U+10FFFF.
-  const auto f5 = first_utf8_error("<robot>\xc0\xf5\xcb");
-  ASSERT_TRUE(f5);
-  EXPECT_EQ(f5->offset, 7u);
-  EXPECT_EQ(f5->reason, "byte 0xc0 cannot start a UTF-8 sequence");
-  const auto cut = first_utf8_error("abc\xe2\x82");
-  ASSERT_TRUE(cut);
-  EXPECT_EQ(cut->offset, 3u);
-  EXPECT_EQ(cut->reason, "the text ends inside the 3-byte sequence that byte 0xe2 starts");
-  const auto cont = first_utf8_error("x\xe2\x28\xa1");
-  ASSERT_TRUE(cont);
-  EXPECT_EQ(cont->offset, 1u);
-  EXPECT_EQ(cont->reason, "byte 0x28 at offset 2 cannot follow 0xe2 in a UTF-8 sequence");
-  EXPECT_EQ(first_utf8_error("\xed\xa0\x80")->offset, 0u);      // a surrogate, U+D800
-  EXPECT_EQ(first_utf8_error("ok\xe0\x80\xaf")->offset, 2u);    // overlong '/'
-  EXPECT_EQ(first_utf8_error("\xf4\x90\x80\x80")->offset, 0u);  // U+110000
-  EXPECT_EQ(first_utf8_error("\x80")->offset, 0u);              // a lone continuation byte
+  EXPECT_EQ(error_of("<robot>\xc0\xf5\xcb"), "7: byte 0xc0 cannot start a UTF-8 sequence");
+  EXPECT_EQ(error_of("abc\xe2\x82"), "3: the text ends inside the 3-byte sequence that byte 0xe2 starts");
+  EXPECT_EQ(error_of("x\xe2\x28\xa1"), "1: byte 0x28 at offset 2 cannot follow 0xe2 in a UTF-8 sequence");
+  EXPECT_EQ(error_of("\xed\xa0\x80"), "0: byte 0xa0 at offset 1 cannot follow 0xed in a UTF-8 sequence");  // U+D800
+  EXPECT_EQ(error_of("ok\xe0\x80\xaf"), "2: byte 0x80 at offset 3 cannot follow 0xe0 in a UTF-8 sequence");  // overlong '/'
+  EXPECT_EQ(error_of("\xf4\x90\x80\x80"), "0: byte 0x90 at offset 1 cannot follow 0xf4 in a UTF-8 sequence");  // U+110000
+  EXPECT_EQ(error_of("\x80"), "0: byte 0x80 cannot start a UTF-8 sequence");  // a lone continuation byte
 }
 
 // Every 1- and 2-byte sequence, and every lead with every second byte and the edge values
