@@ -80,28 +80,24 @@ import json, sys
 m = json.loads(sys.stdin.readline())
 print(int(m["trial_active"]), m["trial_id"], m["session_id"])' 2> /dev/null || echo "? ? ?"
 }
-# The trials in the order they run (subject, condition, task), for the progress line's
-# estimate of the time left: each trial is expected to take as long in wall time as the
-# finished ones of its task took (or, before any of them, the finished ones of any task).
-trials=()
-for s in $(seq 1 "$subjects"); do
-  for condition in free vf; do
-    for task in ${tasks//,/ }; do trials+=("$(printf "S%02d" "$s") $task $condition"); done
-  done
-done
+# For the progress line's estimate of the time left: trial k (from 0) runs task
+# task_list[k % ntasks] (each subject and condition runs the task list in order). Each
+# trial is expected to take as long in wall time as the finished ones of its task took
+# (before any of them, the finished ones of any task).
+read -r -a task_list <<< "${tasks//,/ }"
+ntrials=$(( subjects * 2 * ${#task_list[@]} ))
 declare -A wall_sum=() wall_n=()
-walls_total=0
-walls_n=0
 expected_wall() {  # expected_wall TASK: seconds, or nothing while no trial has finished
-  if [ -n "${wall_n[$1]:-}" ]; then echo $(( wall_sum[$1] / wall_n[$1] ))
-  elif [ $walls_n -gt 0 ]; then echo $(( walls_total / walls_n ))
-  fi
+  local sum=0 n=0 t
+  if [ -n "${wall_n[$1]:-}" ]; then echo $(( wall_sum[$1] / wall_n[$1] )); return; fi
+  for t in "${!wall_n[@]}"; do sum=$(( sum + wall_sum[$t] )); n=$(( n + wall_n[$t] )); done
+  [ $n -gt 0 ] && echo $(( sum / n ))
+  return 0
 }
 time_left() {  # time_left INDEX ELAPSED: "about 4 min 10 s left", from the finished trials
   local i=$1 elapsed=$2 left=0 e j
-  for (( j = i; j < ${#trials[@]}; j++ )); do
-    read -r _ task _ <<< "${trials[$j]}"
-    e=$(expected_wall "$task")
+  for (( j = i; j < ntrials; j++ )); do
+    e=$(expected_wall "${task_list[$(( j % ${#task_list[@]} ))]}")
     [ -n "$e" ] || { echo "time left: known after the first trial"; return; }
     if [ "$j" -eq "$i" ]; then left=$(( left + (e > elapsed ? e - elapsed : 0) )); else left=$(( left + e )); fi
   done
@@ -121,10 +117,7 @@ for line in sys.stdin:
 if "sim-operator" not in p or "robot-driver" not in p:
     sys.exit(1)  # a heartbeat missed the window: the caller shows the last line again
 so = p["sim-operator"]
-counters = so.get("counters", [])
-if isinstance(counters, dict):
-    counters = [{"name": k, "value": v} for k, v in counters.items()]
-sim_ms = next((c.get("value", 0) for c in counters if c.get("name") == "trial_sim_time_ms"), 0)
+sim_ms = next((c["value"] for c in so.get("counters", []) if c.get("name") == "trial_sim_time_ms"), 0)
 rd = p["robot-driver"]
 print("sim %5.1f s, %4.2fx real time | %-34s | driver %s" % (
     sim_ms / 1e3, sim_ms / 1e3 / elapsed, so.get("status", "?")[:34], rd.get("status", "?")[:20]))' "$1" 2> /dev/null
@@ -154,7 +147,7 @@ for s in $(seq 1 "$subjects"); do
   for condition in free vf; do
     if [ $condition = free ]; then fixture off; else fixture on; fi
     for task in ${tasks//,/ }; do
-      echo "== $subject, task $task, condition $condition (trial $(( index + 1 )) of ${#trials[@]})"
+      echo "== $subject, task $task, condition $condition (trial $(( index + 1 )) of $ntrials)"
       trial_start "$subject" "$task" "$condition"
       t0=$(date +%s)
       shown=""
@@ -176,8 +169,6 @@ for s in $(seq 1 "$subjects"); do
       wall=$(( $(date +%s) - t0 ))
       wall_sum[$task]=$(( ${wall_sum[$task]:-0} + wall ))
       wall_n[$task]=$(( ${wall_n[$task]:-0} + 1 ))
-      walls_total=$(( walls_total + wall ))
-      walls_n=$(( walls_n + 1 ))
       index=$(( index + 1 ))
       printf "\r  done in %d s wall%*s\n" "$wall" 150 ""
     done
