@@ -103,26 +103,6 @@ time_left() {  # time_left INDEX ELAPSED: "about 4 min 10 s left", from the fini
   done
   if [ $left -ge 60 ]; then echo "about $(( left / 60 )) min $(( left % 60 )) s left"; else echo "about $left s left"; fi
 }
-progress() {  # progress ELAPSED: the simulated trial time and rate, the surgeon, the driver
-  vf status --json --wait 1.2 2> /dev/null | python3 -c '
-import json, sys
-elapsed = max(1, int(sys.argv[1]))
-p = {}
-for line in sys.stdin:
-    try:
-        m = json.loads(line)
-        p[m["name"]] = m
-    except Exception:
-        pass
-if "sim-operator" not in p or "robot-driver" not in p:
-    sys.exit(1)  # a heartbeat missed the window: the caller shows the last line again
-so = p["sim-operator"]
-sim_ms = next((c["value"] for c in so.get("counters", []) if c.get("name") == "trial_sim_time_ms"), 0)
-rd = p["robot-driver"]
-print("sim %5.1f s, %4.2fx real time | %-34s | driver %s" % (
-    sim_ms / 1e3, sim_ms / 1e3 / elapsed, so.get("status", "?")[:34], rd.get("status", "?")[:20]))' "$1" 2> /dev/null
-}
-
 # A command can be lost when it is sent while discovery is still reaching the service
 # (volatile topic): try again, after checking that it did not take effect.
 fixture() {  # fixture on|off, idempotent
@@ -149,24 +129,28 @@ for s in $(seq 1 "$subjects"); do
     for task in ${tasks//,/ }; do
       echo "== $subject, task $task, condition $condition (trial $(( index + 1 )) of $ntrials)"
       trial_start "$subject" "$task" "$condition"
-      t0=$(date +%s)
-      shown=""
-      while :; do
-        read -r active _ _ < <(session_state)
-        [ "$active" = 0 ] && break
-        elapsed=$(( $(date +%s) - t0 ))
-        if [ $elapsed -ge "$trial_timeout" ]; then
-          echo
+      t0=$SECONDS
+      # One vfctl watches the whole trial and prints a progress line every 2 s (each
+      # new vfctl joins the domain, which costs every process discovery work).
+      waited=""
+      while IFS= read -r line; do
+        case $line in
+          "exit "*) waited=${line#exit }; continue ;;
+        esac
+        elapsed=$(( SECONDS - t0 ))
+        printf "\r  %s task %s %s %3ds | %s | %s " "$subject" "$task" "$condition" "$elapsed" \
+          "$line" "$(time_left "$index" "$elapsed")"
+      done < <(vf trial wait --timeout "$trial_timeout" --progress 2 2> "$out/wait.err"; echo "exit $?")
+      if [ "$waited" != 0 ]; then
+        echo
+        if grep -q 'still runs' "$out/wait.err"; then
           echo "run-sim-lab: trial not finished within $trial_timeout s: aborting it" >&2
           vf trial stop --outcome aborted > /dev/null 2>&1 || true
-          break
+        else
+          die "waiting for the trial's end: $(cat "$out/wait.err")"
         fi
-        line=$(progress "$elapsed") && shown=$line
-        printf "\r  %s task %s %s %3ds | %s | %s " "$subject" "$task" "$condition" "$elapsed" \
-          "${shown:-waiting for the heartbeats}" "$(time_left "$index" "$elapsed")"
-        sleep 2
-      done
-      wall=$(( $(date +%s) - t0 ))
+      fi
+      wall=$(( SECONDS - t0 ))
       wall_sum[$task]=$(( ${wall_sum[$task]:-0} + wall ))
       wall_n[$task]=$(( ${wall_n[$task]:-0} + 1 ))
       index=$(( index + 1 ))

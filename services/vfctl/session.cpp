@@ -1,6 +1,15 @@
 // vfctl session and trial: experiment-logger's sessions and trials (docs/logger.md).
 // Arguments are checked here too, so a typo is reported (exit 2) before anything goes
 // over DDS.
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <optional>
+
 #include "console.hpp"
 
 namespace avf::vfctl {
@@ -20,6 +29,81 @@ msg::SessionCommand to_logger(msg::CommandKind kind) {
   c.target("experiment-logger");
   c.kind(kind);
   return c;
+}
+
+struct TrialWaitOptions {
+  double timeout_s = 600.0;
+  double progress_s = 0.0;  // 0: no progress lines
+};
+
+// The value of a heartbeat counter, or 0 if the process has none of that name.
+std::uint64_t counter(const msg::Heartbeat& hb, const char* name) {
+  for (const auto& c : hb.counters()) if (c.name() == name) return c.value();
+  return 0;
+}
+
+// One progress line: sim-operator's simulated trial time and the rate against `elapsed_s`,
+// its status, robot-driver's status. Empty until both heartbeats have been seen.
+std::string progress_line(const std::map<std::string, msg::Heartbeat>& last, double elapsed_s) {
+  const auto so = last.find("sim-operator"), rd = last.find("robot-driver");
+  if (so == last.end() || rd == last.end()) return {};
+  const double sim_s = static_cast<double>(counter(so->second, "trial_sim_time_ms")) / 1e3;
+  char line[200];
+  std::snprintf(line, sizeof line, "sim %5.1f s, %4.2fx real time | %-34.34s | driver %.20s", sim_s,
+                sim_s / std::max(1.0, elapsed_s), so->second.status().c_str(), rd->second.status().c_str());
+  return line;
+}
+
+// vfctl trial wait: blocks until experiment-logger's latched SessionState says no trial is
+// running. One participant for the whole wait, so a script that watches a trial does not
+// join the domain again every few seconds (each join is discovery work for every process).
+int run_trial_wait(Console& console, const TrialWaitOptions& o) {
+  auto& participant = console.participant();
+  std::mutex m;
+  std::condition_variable cv;
+  std::optional<bool> active;  // of the newest SessionState
+  std::map<std::string, msg::Heartbeat> last;
+  dds::Reader<msg::SessionState> state_reader(participant, [&](const msg::SessionState& s, const auto&) {
+    std::lock_guard lock(m);
+    active = s.trial_active();
+    cv.notify_all();
+  });
+  std::optional<dds::Reader<msg::Heartbeat>> heartbeat_reader;
+  if (o.progress_s > 0) {
+    heartbeat_reader.emplace(participant, [&](const msg::Heartbeat& hb, const auto&) {
+      std::lock_guard lock(m);
+      last[hb.name().to_string()] = hb;
+    });
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const auto deadline = start + std::chrono::duration<double>(o.timeout_s);
+  // The latched state arrives within discovery; without one nobody runs trials.
+  constexpr double kNoStateS = 10.0;
+  const auto no_state = start + std::chrono::duration<double>(std::min(kNoStateS, o.timeout_s));
+  auto next_line = start + std::chrono::duration<double>(o.progress_s);
+  std::unique_lock lock(m);
+  for (;;) {
+    auto until = active.has_value() ? deadline : no_state;
+    if (o.progress_s > 0) until = std::min(until, next_line);
+    cv.wait_until(lock, until, [&] { return active.has_value() && !*active; });
+    if (active.has_value() && !*active) return kExitOk;
+    const auto now = std::chrono::steady_clock::now();
+    if (!active.has_value() && now >= no_state) {
+      std::cerr << "vfctl trial wait: no SessionState from experiment-logger within " << kNoStateS
+                << " s on domain " << participant.domain_id() << "\n";
+      return kExitFailure;
+    }
+    if (now >= deadline) {
+      std::cerr << "vfctl trial wait: the trial still runs after " << o.timeout_s << " s\n";
+      return kExitFailure;
+    }
+    if (o.progress_s > 0 && now >= next_line) {
+      const double elapsed = std::chrono::duration<double>(now - start).count();
+      const std::string line = progress_line(last, elapsed);
+      std::cout << (line.empty() ? "waiting for the heartbeats" : line) << std::endl;
+      while (next_line <= now) next_line += std::chrono::duration<double>(o.progress_s);
+    }
+  }
 }
 
 }  // namespace
@@ -74,6 +158,17 @@ void add_session(CLI::App& app, Command& chosen) {
     c.text(how);
     return send_command(console.participant(), c, 60.0);  // the metrics are computed before the reply
   });
+
+  auto w = std::make_shared<TrialWaitOptions>();
+  auto* trial_wait = trial->add_subcommand(
+      "wait", "Waits until no trial runs; exit 1 if one still runs after --timeout seconds");
+  trial_wait->add_option("--timeout", w->timeout_s, "seconds to wait at most")->check(kSeconds)->capture_default_str();
+  trial_wait->add_option("--progress", w->progress_s,
+                         "every this many seconds, a line on stdout: simulated trial time, rate, "
+                         "sim-operator's and robot-driver's status (0: none)")
+      ->check(kSeconds)
+      ->capture_default_str();
+  on_chosen(trial_wait, chosen, w, run_trial_wait);
 }
 
 }  // namespace avf::vfctl

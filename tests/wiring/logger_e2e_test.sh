@@ -35,8 +35,18 @@ ok "trial 1 started, double start refused, SessionState latched"
 
 # Four seconds of the 1 kHz streams committed into the trial.
 wait_for 60 "4000 robot_state rows in trial 1" at_least 4000 "SELECT COUNT(*) FROM robot_state WHERE trial = 1"
+# vfctl trial wait: still running after its timeout (exit 1, with progress lines); once
+# the trial stops it returns 0 at once.
+t0=$SECONDS
+"$vfctl" trial wait --timeout 1.5 --progress 0.5 > "$tmp/wait" 2> "$tmp/wait.err"; rc=$?
+[ $rc -eq 1 ] || fail "trial wait during the trial: exit $rc, expected 1"
+grep -q "the trial still runs after 1.5 s" "$tmp/wait.err" || fail "trial wait message: $(cat "$tmp/wait.err")"
+[ "$(grep -c 'waiting for the heartbeats' "$tmp/wait")" -ge 2 ] || fail "trial wait progress lines: $(cat "$tmp/wait")"
+ok "trial wait: exit 1 after 1.5 s while the trial runs, $(wc -l < "$tmp/wait") progress lines"
 "$vfctl" trial stop --outcome completed > "$tmp/stop" 2>&1 || { cat "$tmp/stop"; fail "trial stop"; }
 cat "$tmp/stop"
+"$vfctl" trial wait --timeout 30 > "$tmp/wait" 2>&1 || fail "trial wait after the stop: $(cat "$tmp/wait")"
+ok "trial wait: exit 0 once the trial has stopped"
 grep -q "tracking error mean 1.5" "$tmp/stop" || fail "trial stop reply has no tracking error of 1.5 mm"
 stop_publisher
 
