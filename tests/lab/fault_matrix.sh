@@ -175,15 +175,9 @@ for cell in ${cells//,/ }; do
   new_pid=$(pid_of "$target")
   # The trial goes on to its end (sim-operator stops it), or is aborted after 150 s.
   outcome_by=operator
-  end=$(( $(date +%s) + 150 ))
-  while :; do
-    read -r active now_trial _ < <(session_state)
-    [ "$active" = 0 ] && break
-    if [ "$(date +%s)" -ge "$end" ]; then
-      vf trial stop --outcome aborted > /dev/null 2>&1; outcome_by=harness; break
-    fi
-    sleep 1
-  done
+  if ! vf trial wait --timeout 150 > /dev/null 2> "$out/wait.err"; then
+    vf trial stop --outcome aborted > /dev/null 2>&1; outcome_by=harness
+  fi
   python3 - "$cells_file" <<PY
 import json, sys
 json.dump({"cell": "$cell", "fault": "$fault", "target": "$target", "clock": "$clock", "trial": $trial,

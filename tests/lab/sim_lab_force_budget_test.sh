@@ -95,13 +95,7 @@ expect 0 "revision 2 applied" "the restore to safe values applied and acknowledg
   fixture set f_ve_max=10 k_b=1500 k_n=300
 
 # The surgeon finishes the trial and stops it.
-end=$(( $(date +%s) + 150 ))
-while :; do
-  read -r active _ _ < <(session_state)
-  [ "$active" = 0 ] && break
-  [ "$(date +%s)" -ge "$end" ] && fail "trial $trial still active 150 s after the restore"
-  sleep 1
-done
+vf trial wait --timeout 150 > /dev/null 2> "$out/wait.err" || fail "trial $trial: $(cat "$out/wait.err") (after the restore)"
 outcome=$(q "SELECT outcome FROM trials WHERE id = $trial")
 [ "$outcome" = completed ] || fail "trial outcome '$outcome'"
 read -r rows safe fault max_f < <(q "SELECT COUNT(*), SUM(mode = 2), SUM(mode = 3),

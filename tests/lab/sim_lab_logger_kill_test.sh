@@ -220,28 +220,26 @@ read -r active trial2 session2 < <(session_state)
 ok "SessionState after the restart: session $session2, trial $trial2 active"
 
 # The simulated surgeon finishes Task 1 and sends the trial stop itself.
-while :; do
-  read -r active _ _ < <(session_state)
-  [ "$active" = 0 ] && break
+left=$(( trial_timeout - ($(date +%s) - trial_started) ))
+if ! vf trial wait --timeout $(( left > 1 ? left : 1 )) > /dev/null 2> "$out/wait.err"; then
   waited=$(( $(date +%s) - trial_started ))
-  if [ "$waited" -ge $trial_timeout ]; then
-    echo "  sim-operator: $(vf status --json --wait 1.5 2> /dev/null | grep '"name":"sim-operator"' | grep -o '"status":"[^"]*"')"
-    echo "  sim-operator log: $(grep -o 'task .* trial stop sent' "$out/logs/sim-operator.log" | tail -n 1)"
-    echo "  recorded since the restart: $(q "SELECT 'robot_state ' || (SELECT COUNT(*) FROM robot_state WHERE recv_ns > $dead_ns)
-      || ', from sim-operator: hand_wrench ' || (SELECT COUNT(*) FROM hand_wrench WHERE recv_ns > $dead_ns)
-      || ', muscle_drive ' || (SELECT COUNT(*) FROM muscle_drive WHERE recv_ns > $dead_ns)
-      || ', pedal ' || (SELECT COUNT(*) FROM pedal WHERE recv_ns > $dead_ns)
-      || ', heartbeat ' || (SELECT COUNT(*) FROM heartbeat WHERE name = 'sim-operator' AND recv_ns > $dead_ns)
-      || ', session_command ' || (SELECT COUNT(*) FROM session_command WHERE recv_ns > $dead_ns)")"
-    echo "  sim-operator's last heartbeat: $(q "SELECT status || ' ' || counters FROM heartbeat WHERE name = 'sim-operator' ORDER BY id DESC LIMIT 1")"
-    echo "  robot-driver's last heartbeat: $(q "SELECT status || ' ' || counters FROM heartbeat WHERE name = 'robot-driver' ORDER BY id DESC LIMIT 1")"
-    shm_report
-    stacks sim-operator
-    stacks experiment-logger
-    fail "trial $trial still active $waited s after its start (SessionState: $active); the surgeon's trial stop did not end it"
-  fi
-  sleep 2
-done
+  read -r active _ _ < <(session_state)
+  echo "  vfctl trial wait: $(cat "$out/wait.err")"
+  echo "  sim-operator: $(vf status --json --wait 1.5 2> /dev/null | grep '"name":"sim-operator"' | grep -o '"status":"[^"]*"')"
+  echo "  sim-operator log: $(grep -o 'task .* trial stop sent' "$out/logs/sim-operator.log" | tail -n 1)"
+  echo "  recorded since the restart: $(q "SELECT 'robot_state ' || (SELECT COUNT(*) FROM robot_state WHERE recv_ns > $dead_ns)
+    || ', from sim-operator: hand_wrench ' || (SELECT COUNT(*) FROM hand_wrench WHERE recv_ns > $dead_ns)
+    || ', muscle_drive ' || (SELECT COUNT(*) FROM muscle_drive WHERE recv_ns > $dead_ns)
+    || ', pedal ' || (SELECT COUNT(*) FROM pedal WHERE recv_ns > $dead_ns)
+    || ', heartbeat ' || (SELECT COUNT(*) FROM heartbeat WHERE name = 'sim-operator' AND recv_ns > $dead_ns)
+    || ', session_command ' || (SELECT COUNT(*) FROM session_command WHERE recv_ns > $dead_ns)")"
+  echo "  sim-operator's last heartbeat: $(q "SELECT status || ' ' || counters FROM heartbeat WHERE name = 'sim-operator' ORDER BY id DESC LIMIT 1")"
+  echo "  robot-driver's last heartbeat: $(q "SELECT status || ' ' || counters FROM heartbeat WHERE name = 'robot-driver' ORDER BY id DESC LIMIT 1")"
+  shm_report
+  stacks sim-operator
+  stacks experiment-logger
+  fail "trial $trial still active $waited s after its start (SessionState: $active); the surgeon's trial stop did not end it"
+fi
 ok "trial $trial ended $(( $(date +%s) - trial_started )) s after its start; sim-operator: $(grep -o 'task 1 completed in .*' "$out/logs/sim-operator.log" | tail -n 1)"
 stopped=0
 for i in 1 2 3; do
