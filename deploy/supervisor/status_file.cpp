@@ -36,7 +36,9 @@ std::string render_status(pid_t supervisor_pid, std::string_view supervisor_stat
                     {"state", to_string(process.state)},
                     {"restarts", process.restarts},
                     {"last_exit", process.last_exit},
-                    {"backoff_ms", process.backoff_ms}});
+                    {"backoff_ms", process.backoff_ms},
+                    {"last_cpu_user_s", process.last_cpu_user_s},
+                    {"last_cpu_system_s", process.last_cpu_system_s}});
   }
   const nlohmann::ordered_json document{{"supervisor_pid", supervisor_pid},
                                         {"supervisor_state", supervisor_state},

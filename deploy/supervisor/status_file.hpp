@@ -30,6 +30,9 @@ struct ProcessStatus {
   std::uint64_t restarts = 0;
   std::string last_exit;        // "" before the first exit, else e.g. "exit code 1"
   std::int64_t backoff_ms = 0;  // the delay of the pending restart (state backoff), else 0
+  // CPU time of the last run that ended, as wait4(2) reports it [s] (0 before the first exit).
+  double last_cpu_user_s = 0;
+  double last_cpu_system_s = 0;
 };
 
 // The status document. `supervisor_state` is "running", "stopping" or "exited".

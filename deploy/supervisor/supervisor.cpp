@@ -300,11 +300,12 @@ void Supervisor::reap_children() {
     if (child != children_.end() || is_cleaner) ::kill(-pid, SIGKILL);
 
     int status = 0;
-    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    rusage usage{};
+    while (::wait4(pid, &status, 0, &usage) < 0 && errno == EINTR) {
     }
     if (child != children_.end()) {
       const bool clean = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-      on_child_exit(*child, describe_wait_status(status), clean);
+      on_child_exit(*child, describe_wait_status(status), clean, &usage);
     } else if (is_cleaner) {
       on_cleaner_exit(status);
     } else {
@@ -351,17 +352,25 @@ void Supervisor::reap_adopted_orphans() {
   }
 }
 
-void Supervisor::on_child_exit(Child& child, const std::string& how, bool clean) {
+void Supervisor::on_child_exit(Child& child, const std::string& how_exited, bool clean, const rusage* cpu) {
   const auto now = Clock::now();
   const auto ran = now - child.started_at;
   const pid_t pid = child.status.pid;
   child.status.pid = 0;
-  child.status.last_exit = how;
+  child.status.last_exit = how_exited;
+  auto to_s = [](const timeval& t) { return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_usec) * 1e-6; };
+  child.status.last_cpu_user_s = cpu != nullptr ? to_s(cpu->ru_utime) : 0.0;
+  child.status.last_cpu_system_s = cpu != nullptr ? to_s(cpu->ru_stime) : 0.0;
+  // What the log says of the exit: how, and the CPU time the run took.
+  const std::string how =
+      cpu == nullptr ? how_exited
+                     : fmt::format("{} (CPU {:.2f} s user + {:.2f} s system)", how_exited,
+                                   child.status.last_cpu_user_s, child.status.last_cpu_system_s);
   status_dirty_ = true;
 
   if (stopping_) {
     child.status.state = ProcessState::kStopped;
-    spdlog::info("{} (pid {}) stopped: {}", child.spec.name, pid, how);
+    spdlog::info("{} (pid {}) stopped: {} after {:.2f} s", child.spec.name, pid, how, seconds(ran));
     return;
   }
 

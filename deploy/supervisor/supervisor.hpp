@@ -3,6 +3,7 @@
 // Behaviour in full: docs/supervision.md.
 #pragma once
 
+#include <sys/resource.h>
 #include <sys/types.h>
 
 #include <chrono>
@@ -76,7 +77,8 @@ class Supervisor {
   void begin_stop(int signal);
   void kill_remaining();
   void reap_children();
-  void on_child_exit(Child& child, const std::string& how, bool clean);
+  // `cpu`: the run's CPU time from wait4(2) (none for a start that failed).
+  void on_child_exit(Child& child, const std::string& how, bool clean, const rusage* cpu = nullptr);
   void start_child(Child& child);
   void start_due_children(Clock::time_point now);
   std::uint64_t request_shm_clean();

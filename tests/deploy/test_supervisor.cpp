@@ -482,6 +482,29 @@ TEST_F(SupervisorTest, ChildOutputGoesToStderrPrefixedWithItsName) {
   EXPECT_EQ((*find_process(*status, "talker"))["last_exit"], "exit code 0");
 }
 
+// Each run's CPU time, from wait4(2), in the status file and the exit's log line: a
+// shell loop that counts to 200 000 spends a tenth of a second or more; a sleep nearly none.
+TEST_F(SupervisorTest, StatusAndLogGiveTheCpuTimeOfEachRun) {
+  const auto launch = write_launch(R"({"processes": [
+      {"name": "busy", "executable": "sh",
+       "args": ["-c", "i=0; while [ $i -lt 200000 ]; do i=$((i+1)); done"], "restart": "never"},
+      {"name": "idle", "executable": "sh", "args": ["-c", "sleep 0.3"], "restart": "never"}]})");
+  SupervisorProcess supervisor(args_for(launch), env_with_stub_fastdds(), dir_.path());
+  EXPECT_EQ(supervisor.exit_code(30s), 0);
+  const auto status = read_status(status_file_);
+  ASSERT_TRUE(status);
+  const auto& busy = *find_process(*status, "busy");
+  const auto& idle = *find_process(*status, "idle");
+  const double busy_cpu = busy["last_cpu_user_s"].get<double>() + busy["last_cpu_system_s"].get<double>();
+  const double idle_cpu = idle["last_cpu_user_s"].get<double>() + idle["last_cpu_system_s"].get<double>();
+  EXPECT_GT(busy_cpu, 0.1);
+  EXPECT_LT(busy_cpu, 30.0);
+  EXPECT_LT(idle_cpu, 0.05);
+  const auto log = supervisor.stderr_text();
+  EXPECT_NE(log.find("busy (pid "), std::string::npos) << log;
+  EXPECT_NE(log.find("s user + "), std::string::npos) << log;
+}
+
 TEST_F(SupervisorTest, LogDirGetsOneFilePerProcessAcrossRestarts) {
   const auto launch = write_launch(R"({"processes": [
       {"name": "flaky", "executable": "sh", "args": ["-c", "echo run; exit 3"],
