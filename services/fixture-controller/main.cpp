@@ -5,7 +5,8 @@
 //                         non-blocking hand-offs, runs the law, writes the FixtureCommand
 //                         with the state's seq and queues the telemetry (dropped and
 //                         counted when full); never allocates, locks, logs, throws or frees;
-//   fc-telemetry          normal priority: writes FixtureState, frees released paths;
+//   fc-telemetry          normal priority: writes FixtureState in batches every 10 ms,
+//                         frees released paths;
 //   other listeners       build paths and check live parameter requests against the
 //                         bounds and the robot's force budget (fixture::LiveParameters),
 //                         answer them (CommandReply), then hand them over.
@@ -39,6 +40,10 @@ struct ActivationBox {
 
 // 0.5 s of telemetry at 1 kHz (0.13 s in a 4x lockstep run) before a sample is dropped.
 using TelemetryQueue = fixture::TelemetryQueue<dds::FixtureTelemetry, 512>;
+// fc-telemetry writes what has queued up every 10 ms (10 to 40 samples, far from the
+// queue's 512): the asynchronous writer then sends them together in a few datagrams, so
+// experiment-logger wakes once per batch instead of once per tick.
+constexpr auto kTelemetryPeriod = std::chrono::milliseconds(10);
 
 void run(ServiceContext& ctx, fixture::ControllerParams& p) {
   dds::Writer<msg::FixtureCommand> command_writer(ctx.participant());
@@ -133,7 +138,7 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
     while (!stop.stop_requested()) {
       drain();
       paths.collect();  // paths the control thread let go of are freed here
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      std::this_thread::sleep_for(kTelemetryPeriod);
     }
     drain();
   });
