@@ -7,7 +7,7 @@
 # out of memory; the input that did it is kept in build-fuzz/fuzz/<target>/.
 #
 # usage: deploy/run-fuzz.sh [--seconds N] [--target T]... [--no-build] [--fresh]
-#                           [--keep-going] [--reproduce] [--jobs J]
+#                           [--keep-going] [--reproduce] [--jobs J] [--parallel P]
 #   --seconds N   per target (default 20); long runs (600 and more) work the same way
 #   --target T    only T (fuzz_csv or csv); may be repeated; default: every target
 #   --no-build    use the binaries already in build-fuzz/
@@ -18,6 +18,7 @@
 #   --reproduce   no fuzzing: run every saved finding of tests/fuzz/crashes/<target>/
 #                 through its target once; exit 1 if any still fails
 #   --jobs J      build parallelism (default 2)
+#   --parallel P  fuzz P targets at a time, one core each (default 1)
 # Environment: AVF_FUZZ_BUILD (build directory, default <root>/build-fuzz);
 # AVF_BUILD_LOCK=FILE: configure and build under `flock FILE` (a machine whose builds
 # share a lock; unset: no lock, so the script can run inside a locked run-tests.sh);
@@ -27,6 +28,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build=${AVF_FUZZ_BUILD:-$root/build-fuzz}
 seconds=20
 jobs=2
+parallel=1
 do_build=1
 fresh=0
 keep_going=0
@@ -41,10 +43,12 @@ while [ $# -gt 0 ]; do
     --keep-going) keep_going=1; shift ;;
     --reproduce) reproduce=1; shift ;;
     --jobs) jobs=${2:?--jobs needs a number}; shift 2 ;;
-    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
+    --parallel) parallel=${2:?--parallel needs a number}; shift 2 ;;
+    -h|--help) sed -n '2,26p' "$0"; exit 0 ;;
     *) echo "run-fuzz: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
+case "$parallel" in ''|*[!0-9]*|0) echo "run-fuzz: --parallel takes a whole number of at least 1, got '$parallel'" >&2; exit 2 ;; esac
 # 0 would be libFuzzer's "no time limit": a stage that never ends.
 case "$seconds" in ''|*[!0-9]*|0) echo "run-fuzz: --seconds takes a whole number of at least 1, got '$seconds'" >&2; exit 2 ;; esac
 
@@ -108,9 +112,9 @@ fi
 # A finding is an input libFuzzer saved: crash-, leak-, timeout-, oom-<sha1>.
 findings() { find "$1" -maxdepth 1 -type f -regex '.*/\(crash\|leak\|timeout\|oom\)-[0-9a-f]*' | wc -l; }
 
-printf '%-18s %7s %12s %7s %7s %7s  %s\n' target seconds executions cov ft corpus result
-failed=0
-for t in "${selected[@]}"; do
+# fuzz_one T: runs target T, prints its row (and the report of a failure); fails on a finding.
+fuzz_one() {
+  local t=$1 name seeds work log flags before started rc elapsed execs last cov ft corp found result artifact kind
   name=${t#fuzz_}
   seeds=$root/tests/fuzz/corpus/$name
   work=$build/fuzz/$t
@@ -143,10 +147,8 @@ for t in "${selected[@]}"; do
   if [ $rc -eq 0 ] && [ $found -eq 0 ]; then
     result=ok
   elif [ $rc -eq 0 ]; then
-    failed=1
     result="FAILED: $found findings ($(sed -n 's/.*oom\/timeout\/crash: \([0-9/]*\).*/oom\/timeout\/crash \1/p' <<< "$last")), saved in $work/"
   else
-    failed=1
     artifact=$(grep -o "Test unit written to .*" "$log" | tail -1 | sed 's/Test unit written to //' || true)
     kind=$(grep -oE "ERROR: (AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer|libFuzzer): [a-z-]+|runtime error|fuzz property violated|deadly signal|uncaught exception|timeout|out-of-memory" "$log" | head -1 || true)
     result="FAILED (exit $rc: ${kind:-see log}) ${artifact:-}"
@@ -157,6 +159,23 @@ for t in "${selected[@]}"; do
     grep -E -A25 "ERROR:|runtime error|fuzz property violated|deadly signal|terminate called" "$log" | head -60 || true
     echo "----"
   fi
+  [ "$result" = ok ]
+}
+
+printf '%-18s %7s %12s %7s %7s %7s  %s\n' target seconds executions cov ft corpus result
+# --parallel targets at a time, each on one core; rows are printed in the targets' order.
+failed=0
+out_dir=$(mktemp -d)
+pids=()
+for i in "${!selected[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$parallel" ]; do wait -n || true; done
+  fuzz_one "${selected[$i]}" > "$out_dir/$i" 2>&1 &
+  pids[$i]=$!
 done
+for i in "${!selected[@]}"; do
+  wait "${pids[$i]}" || failed=1
+  cat "$out_dir/$i"
+done
+rm -rf "$out_dir"
 [ $failed -eq 0 ] && echo "run-fuzz: every target ran without a finding" || echo "run-fuzz: findings above"
 exit $failed

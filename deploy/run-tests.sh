@@ -71,7 +71,7 @@ if [ $sanitize -eq 1 ]; then
   done
 
   stage "fuzz targets: 20 s each from the seeds"
-  "$root/deploy/run-fuzz.sh" --no-build --seconds 20 --fresh
+  "$root/deploy/run-fuzz.sh" --no-build --seconds 20 --fresh --parallel "$(nproc)"
 
   stage "hand-offs and the logger's queue under the thread sanitizer"
   tsan=$root/build-tsan
