@@ -1,8 +1,15 @@
 // path-server: kinesthetic teaching, the path library on disk, and the latched active
 // path (paper Sec. II-A; issue 6). A thin shell around avf::path::PathServerCore
-// (common/path): recording runs in the robot-state listener, fitting and file I/O in the
-// command listener (never in a control loop: no 1 kHz loop lives here). The messages
+// (common/path): recording runs in the robot-state listener, which exists only while a
+// recording runs (StateFeed), fitting and file I/O in the command listener (never in a
+// control loop: no 1 kHz loop lives here). The messages
 // are converted by avf/dds/path_msg.hpp.
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <memory>
+#include <mutex>
+
 #include "avf/core/resource_check.hpp"
 #include "avf/dds/path_msg.hpp"
 #include "avf/dds/command_responder.hpp"
@@ -72,10 +79,74 @@ struct Params {
   }
 };
 
+// The RobotState reader, only while a recording runs: at 1 kHz it would otherwise cost
+// this process a wake-up and robot-driver a send every tick for nothing (issue 17). The
+// main thread creates and deletes it (never a listener thread, inside Fast DDS's
+// callbacks); a listener that starts a recording asks for it and waits until robot-driver's
+// writer has matched, so the recording starts with the states flowing.
+class StateFeed {
+ public:
+  using Callback = std::function<void(const msg::RobotState&)>;
+  StateFeed(dds::Participant& participant, Callback on_state)
+      : participant_(participant), on_state_(std::move(on_state)) {}
+
+  // Listener threads. open(): the reader exists and a writer has matched, or `timeout`
+  // passed (false: no robot-driver; the recording then finds no states).
+  bool open(std::chrono::milliseconds timeout) {
+    std::unique_lock lock(m_);
+    want_ = true;
+    cv_.notify_all();
+    return cv_.wait_for(lock, timeout, [&] { return matched_; });
+  }
+  void close() {
+    std::lock_guard lock(m_);
+    want_ = false;
+    cv_.notify_all();
+  }
+
+  // The main thread: carries out open() and close(), waiting at most `timeout` for one.
+  void serve(std::chrono::milliseconds timeout) {
+    std::unique_lock lock(m_);
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    // While opening, look every 5 ms for the match.
+    while (std::chrono::steady_clock::now() < until) {
+      if (want_ && !reader_) {
+        lock.unlock();
+        auto r = std::make_unique<dds::Reader<msg::RobotState>>(participant_,
+                                                                [this](const msg::RobotState& s, const auto&) { on_state_(s); });
+        lock.lock();
+        reader_ = std::move(r);
+      } else if (!want_ && reader_) {
+        auto r = std::move(reader_);
+        matched_ = false;
+        lock.unlock();
+        r.reset();
+        lock.lock();
+      }
+      if (reader_ && !matched_ && reader_->matched_writers() > 0) {
+        matched_ = true;
+        cv_.notify_all();
+      }
+      const bool opening = reader_ && !matched_;
+      cv_.wait_until(lock, opening ? std::min(until, std::chrono::steady_clock::now() + std::chrono::milliseconds(5)) : until,
+                     [&] { return want_ != static_cast<bool>(reader_); });
+    }
+  }
+
+ private:
+  dds::Participant& participant_;
+  Callback on_state_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  bool want_ = false, matched_ = false;
+  std::unique_ptr<dds::Reader<msg::RobotState>> reader_;
+};
+
 class PathServer {
  public:
   PathServer(ServiceContext& ctx, const Params& p)
       : ctx_(ctx),
+        teach_with_pedal_(p.teach_with_pedal),
         core_(p.options()),
         path_writer_(ctx.participant()),
         index_writer_(ctx.participant()) {
@@ -94,8 +165,17 @@ class PathServer {
                     {s.tool_axis()[0], s.tool_axis()[1], s.tool_axis()[2]});
   }
 
+  // The feed of robot states for recordings (created after the server, which it feeds).
+  void set_feed(StateFeed* feed) { feed_ = feed; }
+  // After a command or pedal, and now and then: the reader only while a recording runs.
+  void sync_feed() {
+    if (feed_ != nullptr && !core_.index().recording) feed_->close();
+  }
+
   void on_pedal(const msg::Pedal& pedal) {
+    if (pedal.pressed() && teach_with_pedal_) open_feed();
     const auto r = core_.on_pedal(pedal.pressed());
+    sync_feed();
     if (!r) return;
     if (r->ok) ctx_.log().info("{}", r->message);
     else ctx_.diagnostic(msg::DIAG_WARN, "path_pedal_refused", r->message);
@@ -105,7 +185,9 @@ class PathServer {
   dds::CommandResponder::Answer on_command(const msg::SessionCommand& c) {
     const auto command = dds::library_command_from_msg(c);
     if (!command) return {false, "not a path command"};  // the responder passes only path kinds
+    if (c.kind() == msg::COMMAND_PATH_RECORD_START) open_feed();
     const auto r = core_.handle(*command);
+    sync_feed();
     if (!r.ok) ctx_.diagnostic(msg::DIAG_WARN, "path_command_refused", r.message);
     if (r.active_changed) publish_active();
     publish_index();
@@ -116,6 +198,14 @@ class PathServer {
   std::string status() const { return core_.status(); }
 
  private:
+  // Before a recording may start: the states flowing (or 2 s without robot-driver).
+  void open_feed() {
+    if (feed_ == nullptr || core_.index().recording) return;
+    if (!feed_->open(std::chrono::seconds(2))) {
+      ctx_.diagnostic(msg::DIAG_WARN, "no_robot_state", "no RobotState writer within 2 s: the recording sees no states");
+    }
+  }
+
   void publish_active() {
     msg::Path m;
     std::string error;
@@ -132,6 +222,8 @@ class PathServer {
   }
 
   ServiceContext& ctx_;
+  const bool teach_with_pedal_;
+  StateFeed* feed_ = nullptr;
   path::PathServerCore core_;
   dds::Writer<msg::Path> path_writer_;
   dds::Writer<msg::PathLibraryIndex> index_writer_;
@@ -146,10 +238,11 @@ void run(ServiceContext& ctx, Params& p) {
   }
   auto& states = ctx.counter("robot_states_received");
   auto& commands = ctx.counter("commands_received");
-  dds::Reader<msg::RobotState> state_reader(ctx.participant(), [&](const msg::RobotState& s, const auto&) {
+  StateFeed feed(ctx.participant(), [&](const msg::RobotState& s) {
     states.fetch_add(1, std::memory_order_relaxed);
     server->on_state(s);
   });
+  server->set_feed(&feed);
   dds::Reader<msg::Pedal> pedal_reader(ctx.participant(),
                                        [&](const msg::Pedal& m, const auto&) { server->on_pedal(m); });
   dds::CommandResponder command_responder(
@@ -162,7 +255,11 @@ void run(ServiceContext& ctx, Params& p) {
       },
       [&](const msg::SessionCommand&, const std::string& why) { ctx.diagnostic(msg::DIAG_WARN, "command_refused", why); });
   ctx.ready(server->status());
-  while (ctx.wait_for_stop(std::chrono::milliseconds(250))) ctx.set_state(msg::PROCESS_RUNNING, server->status());
+  while (ctx.wait_for_stop(std::chrono::nanoseconds(0))) {
+    feed.serve(std::chrono::milliseconds(250));
+    server->sync_feed();  // a recording may also end by itself (its longest length)
+    ctx.set_state(msg::PROCESS_RUNNING, server->status());
+  }
 }
 
 }  // namespace

@@ -48,6 +48,14 @@ wait_tick() {  # wait_tick N: until the simulation passed tick N
   done
   fail "simulation did not reach tick $1"
 }
+states_read() {  # path-server's heartbeat counter robot_states_received (newest heartbeat)
+  "$vfctl" status --json --wait 2.5 2> /dev/null | python3 -c '
+import json, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m["name"] == "path-server":
+        print(next(c["value"] for c in m["counters"] if c["name"] == "robot_states_received"))'
+}
 active() {  # prints "path_id version" of the latched active path
   "$vfctl" echo avf/path --count 1 --timeout 10 2> /dev/null | python3 -c '
 import json, sys
@@ -63,12 +71,23 @@ pids+=("$rpid")
 "$bin/avf-robot-driver" --config "$tmp/robot-driver.json" > "$tmp/robot-driver.log" 2>&1 &
 pids+=("$!")
 wait_tick 2000
+# path-server reads RobotState only while it records: 2000 ticks went by unread.
+idle_read=$(states_read)
+[ "$idle_read" = 0 ] || fail "path-server read $idle_read robot states before any recording"
+echo "ok: no robot state read before the recording (2000 ticks simulated)"
 "$vfctl" path record start --name circle > "$tmp/record.out" 2>&1 || fail "record start: $(cat "$tmp/record.out")"
 start_tick=$(tick)
 wait_tick $((start_tick + 6500))
 "$vfctl" path record stop > "$tmp/record.out" 2>&1 || fail "record stop: $(cat "$tmp/record.out")"
 stop_tick=$(tick)
 cat "$tmp/record.out"
+# ... and stops reading once the recording ends: the count stays put while the robot runs.
+read_at_stop=$(states_read)
+wait_tick $((stop_tick + 3000))
+read_later=$(states_read)
+[ -n "$read_at_stop" ] && [ "$read_at_stop" -ge 6500 ] || fail "path-server read only '$read_at_stop' states during a 6500-tick recording"
+[ "$read_later" = "$read_at_stop" ] || fail "path-server went on reading robot states after the recording: $read_at_stop, then $read_later"
+echo "ok: $read_at_stop robot states read while recording, none in the 3000 ticks after it"
 echo "recorded ticks $start_tick..$stop_tick ($(( (stop_tick - start_tick) )) ms of simulated time)"
 id=$(ls "$tmp/paths" | grep '^circle-.*\.path\.json$' | head -1)
 [ -n "$id" ] || fail "no circle path in the library: $(ls "$tmp/paths")"
