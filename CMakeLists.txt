@@ -17,6 +17,10 @@ option(AVF_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(AVF_SANITIZE_THREAD "Build with the thread sanitizer (deploy/run-tests.sh: the hand-offs and the logger's queue)" OFF)
 option(AVF_BUILD_TESTS "Build the test suite" ON)
 option(AVF_BUILD_BENCHMARKS "Build the benchmarks" ON)
+# The gtest executables of the libraries core, path, fixture, emg, robot and logger.
+# deploy/run-tests.sh turns this off in its -Werror tree: its sanitizer tree (clang,
+# build-fuzz/) builds and runs the same executables, so they compile once, not twice.
+option(AVF_LIBRARY_UNIT_TESTS "Build the libraries' unit-test executables (tests/<lib>/avf_<lib>_tests)" ON)
 option(AVF_FUZZ "Build the libFuzzer targets of tests/fuzz (clang, own build directory: deploy/run-fuzz.sh)" OFF)
 
 include(GNUInstallDirs)

@@ -77,10 +77,11 @@ if [ $do_build -eq 1 ]; then
     # -O1 without NDEBUG: assertions stay on; line tables only, so a stack names file and
     # line at a fraction of full debug information's compile time. The tests are
     # configured too: deploy/run-tests.sh builds the unit tests here, under the same
-    # sanitizers, so the libraries are compiled once for both.
+    # sanitizers, so the libraries are compiled once for both; warnings are errors, as in
+    # the -Werror tree, which leaves those unit tests to this one.
     mkdir -p "$build"
     CC=clang CXX=clang++ "${lock[@]}" cmake -S "$root" -B "$build" -G Ninja -DAVF_FUZZ=ON \
-      -DAVF_BUILD_TESTS=ON -DAVF_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DAVF_BUILD_TESTS=ON -DAVF_BUILD_BENCHMARKS=OFF -DAVF_WERROR=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" \
       "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" \
       > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }

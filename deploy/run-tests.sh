@@ -16,9 +16,13 @@ t0=$(date +%s)
 # A stage's header with the wall time so far: where the suite's time goes (issue 17).
 stage() { echo "== $* [$(( $(date +%s) - t0 )) s]"; }
 # Optimised as the lab's build (-O2, NDEBUG) but without debug information, which costs a
-# third of the compile time and no test reads.
+# third of the compile time and no test reads. The libraries' unit-test executables are
+# built and run in the sanitizer tree below (with assertions on, and -Werror under clang),
+# so this tree leaves them out; with --no-sanitize it builds and runs them itself.
+unit_here=OFF
+[ $sanitize -eq 0 ] && unit_here=ON
 "$root/deploy/build.sh" "$build" -DAVF_WERROR=ON "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -DNDEBUG" \
-  "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -DNDEBUG"
+  "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -DNDEBUG" -DAVF_LIBRARY_UNIT_TESTS=$unit_here
 
 # A stale simulated lab or killed test leaves Fast DDS shared-memory files behind.
 command -v fastdds > /dev/null && fastdds shm clean > /dev/null 2>&1 || true
@@ -49,11 +53,12 @@ if [ $sanitize -eq 1 ]; then
   "$root/deploy/run-fuzz.sh" --reproduce --jobs "$(nproc)"
 
   stage "unit tests under address + undefined-behaviour sanitizers (build-fuzz/)"
-  # The gtest executables of the libraries; the allocation-counting tests replace
-  # operator new and are left to the plain build. A tree configured before the tests were
+  # The gtest executables of the libraries, here only (the -Werror tree above leaves all
+  # but avf_dds_tests out); the allocation-counting tests replace operator new and are
+  # left to the plain build. A tree configured before the tests were
   # part of it gets them now.
   unit_targets="avf_core_tests avf_dds_tests avf_path_tests avf_fixture_tests avf_emg_tests avf_robot_tests avf_logger_tests"
-  cmake -S "$root" -B "$fuzz" -DAVF_BUILD_TESTS=ON > "$fuzz/reconfigure.log" 2>&1 || { cat "$fuzz/reconfigure.log"; exit 1; }
+  cmake -S "$root" -B "$fuzz" -DAVF_BUILD_TESTS=ON -DAVF_LIBRARY_UNIT_TESTS=ON -DAVF_WERROR=ON > "$fuzz/reconfigure.log" 2>&1 || { cat "$fuzz/reconfigure.log"; exit 1; }
   # shellcheck disable=SC2086
   cmake --build "$fuzz" -j"$(nproc)" --target $unit_targets
   for t in $unit_targets; do

@@ -1,19 +1,21 @@
 # Unit tests of common/emg (avf_emg): one file per unit.
-add_executable(avf_emg_tests
-  test_emg_processor.cpp
-  test_clutch_decision.cpp
-  test_calibration.cpp
-  test_emg_recording.cpp
-  test_emg_real_data.cpp
-  test_emg_sources.cpp
-  test_bgapi.cpp
-  test_myo_link.cpp
-  test_emg_bridge.cpp
-  test_calibration_session.cpp)
-target_link_libraries(avf_emg_tests PRIVATE avf_emg GTest::gtest_main avf_warnings)
-target_compile_definitions(avf_emg_tests PRIVATE
-  AVF_EMG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-gtest_discover_tests(avf_emg_tests PROPERTIES LABELS unit)
+if(AVF_LIBRARY_UNIT_TESTS)  # off where a sanitizer tree runs them (CMakeLists.txt)
+  add_executable(avf_emg_tests
+    test_emg_processor.cpp
+    test_clutch_decision.cpp
+    test_calibration.cpp
+    test_emg_recording.cpp
+    test_emg_real_data.cpp
+    test_emg_sources.cpp
+    test_bgapi.cpp
+    test_myo_link.cpp
+    test_emg_bridge.cpp
+    test_calibration_session.cpp)
+  target_link_libraries(avf_emg_tests PRIVATE avf_emg GTest::gtest_main avf_warnings)
+  target_compile_definitions(avf_emg_tests PRIVATE
+    AVF_EMG_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  gtest_discover_tests(avf_emg_tests PROPERTIES LABELS unit)
+endif()
 
 # update() of the processor and the sources allocate nothing: replaces operator new and
 # malloc, so it is an executable of its own (as tests/path/test_path_alloc.cpp).
