@@ -49,13 +49,14 @@
 
     <!-- control: RobotState, HandWrench at 1 kHz. Only the newest sample matters; a
          lost one is replaced a millisecond later, so no retransmission. Over UDP like
-         every topic (no data sharing: see above). No liveliness lease (see command). -->
+         every topic (no data sharing: see above). No liveliness lease (see command).
+         No deadline: nothing acts on a missed one (robot-driver has its own watchdog), and
+         Fast DDS restarts a deadline timer on every write and every received sample. -->
     <data_writer profile_name="control">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
@@ -66,7 +67,6 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
@@ -88,7 +88,6 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
         <liveliness>
           <kind>AUTOMATIC</kind>
           <lease_duration><sec>0</sec><nanosec>300000000</nanosec></lease_duration>
@@ -104,7 +103,6 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
         <liveliness>
           <kind>AUTOMATIC</kind>
           <lease_duration><sec>0</sec><nanosec>300000000</nanosec></lease_duration>

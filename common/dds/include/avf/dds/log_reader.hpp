@@ -86,6 +86,11 @@ class LogReader : private eprosima::fastdds::dds::DataReaderListener {
       // history instead; the writer still never waits for it.
       qos.data_sharing().off();
     }
+    // The logger records; it acts on no missing sample and no silent writer, so its
+    // readers request no deadline and no liveliness lease (either would restart a timer
+    // of the middleware's event thread on every sample; both match any writer's offer).
+    qos.deadline().period = eprosima::fastrtps::c_TimeInfinite;
+    qos.liveliness().lease_duration = eprosima::fastrtps::c_TimeInfinite;
     // Only where the profiles file makes the topic's writers offer it (a request above
     // the offer would match no writer at all).
     fdds::DataWriterQos offered;
