@@ -169,7 +169,7 @@ class PathServer {
   void set_feed(StateFeed* feed) { feed_ = feed; }
   // After a command or pedal, and now and then: the reader only while a recording runs.
   void sync_feed() {
-    if (feed_ != nullptr && !core_.index().recording) feed_->close();
+    if (feed_ != nullptr && !core_.recording()) feed_->close();
   }
 
   void on_pedal(const msg::Pedal& pedal) {
@@ -200,7 +200,7 @@ class PathServer {
  private:
   // Before a recording may start: the states flowing (or 2 s without robot-driver).
   void open_feed() {
-    if (feed_ == nullptr || core_.index().recording) return;
+    if (feed_ == nullptr || core_.recording()) return;
     if (!feed_->open(std::chrono::seconds(2))) {
       ctx_.diagnostic(msg::DIAG_WARN, "no_robot_state", "no RobotState writer within 2 s: the recording sees no states");
     }

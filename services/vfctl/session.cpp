@@ -2,7 +2,7 @@
 // Arguments are checked here too, so a typo is reported (exit 2) before anything goes
 // over DDS.
 #include <chrono>
-#include <cmath>
+#include <algorithm>
 #include <condition_variable>
 #include <cstdio>
 #include <iostream>

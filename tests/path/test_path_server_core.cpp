@@ -53,6 +53,7 @@ TEST_F(PathServerCoreTest, RecordsFitsAndStoresADemonstration) {
   EXPECT_FALSE(r.active_changed);
   EXPECT_EQ(core.status(), "recording 'arc', 0 samples");
   EXPECT_TRUE(core.index().recording);
+  EXPECT_TRUE(core.recording());
   record_arc(core);
   EXPECT_EQ(core.status(), "recording 'arc', 3000 samples");
   r = core.handle({Kind::kRecordStop, ""});
@@ -80,6 +81,7 @@ TEST_F(PathServerCoreTest, RecordingRefusalsAreOutcomes) {
   EXPECT_FALSE(r.ok);
   EXPECT_FALSE(r.message.empty());
   EXPECT_FALSE(core.index().recording);  // idle after a refused stop
+  EXPECT_FALSE(core.recording());
   EXPECT_TRUE(core.index().entries.empty());
 }
 

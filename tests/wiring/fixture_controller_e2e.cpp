@@ -11,8 +11,8 @@
 #include <vector>
 #include <thread>
 
+#include "../support/driver_peer.hpp"
 #include "avf/dds/participant.hpp"
-#include "avf/dds/path_msg.hpp"
 
 using namespace std::chrono_literals;
 
@@ -58,31 +58,11 @@ int main() {
   });
   // This program plays robot-driver: its force budget (latched), as the driver publishes it.
   dds::Writer<msg::ForceBudget> budget_writer(participant);
-  {
-    msg::ForceBudget b;
-    b.source("robot-driver");
-    b.f_ve_limit(20.0);
-    b.f_ve_rate_limit(500.0);
-    b.f_ve_reject(50.0);
-    b.period_s(0.001);
-    b.tip_mass_min(0.4);
-    b.k_max(40000.0);
-    b.d_max(200.0);
-    budget_writer.write(b);
-  }
+  budget_writer.write(avf::test::driver_force_budget());
   dds::Writer<msg::RobotState> state_writer(participant);
   dds::Writer<msg::Path> path_writer(participant);
-
   // A straight path along +x; tool axis +z: e_n = z, e_b = x * z = -y.
-  std::vector<avf::path::Path::Sample> samples;
-  for (int i = 0; i <= 1000; ++i) {
-    samples.push_back({i * 2e-4, Eigen::Vector3d(i * 2e-4, 0, 0), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ()});
-  }
-  const auto line = avf::path::Path::from_samples(samples, false);
-  msg::Path path_msg;
-  dds::path_to_msg(line, path_msg);
-  path_msg.path_id("line");
-  path_msg.version(1);
+  const msg::Path path_msg = avf::test::straight_path_msg("line", 1);
 
   for (int i = 0; i < 500 && state_writer.matched_readers() == 0; ++i) std::this_thread::sleep_for(20ms);
   check(state_writer.matched_readers() > 0, "fixture-controller subscribes to robot states");

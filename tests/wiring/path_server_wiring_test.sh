@@ -49,12 +49,17 @@ wait_tick() {  # wait_tick N: until the simulation passed tick N
   fail "simulation did not reach tick $1"
 }
 states_read() {  # path-server's heartbeat counter robot_states_received (newest heartbeat)
-  "$vfctl" status --json --wait 2.5 2> /dev/null | python3 -c '
+  local n _
+  for _ in 1 2 3 4 5; do  # a loaded machine can let one status window miss the heartbeat
+    n=$("$vfctl" status --json --wait 2.5 2> /dev/null | python3 -c '
 import json, sys
 for line in sys.stdin:
     m = json.loads(line)
     if m["name"] == "path-server":
-        print(next(c["value"] for c in m["counters"] if c["name"] == "robot_states_received"))'
+        print(next(c["value"] for c in m["counters"] if c["name"] == "robot_states_received"))')
+    [ -n "$n" ] && { echo "$n"; return 0; }
+  done
+  return 1
 }
 active() {  # prints "path_id version" of the latched active path
   "$vfctl" echo avf/path --count 1 --timeout 10 2> /dev/null | python3 -c '

@@ -43,13 +43,14 @@ void PathServerCore::add_state(std::uint64_t seq, double t, const Eigen::Vector3
   if (recorder_.recording()) recorder_.add(seq, t, tip, axis);
 }
 
+bool PathServerCore::recording() const {
+  std::lock_guard lock(mutex_);
+  return recorder_.recording();
+}
+
 std::optional<CommandOutcome> PathServerCore::on_pedal(bool pressed) {
   if (!options_.teach_with_pedal) return std::nullopt;
-  bool recording;
-  {
-    std::lock_guard lock(mutex_);
-    recording = recorder_.recording();
-  }
+  const bool recording = this->recording();
   if (pressed && !recording) return run(false, [&] { return start_recording("pedal demonstration"); });
   if (!pressed && recording) return run(false, [&] { return stop_recording(); });
   return std::nullopt;

@@ -83,6 +83,8 @@ class PathServerCore {
 
   ActivePath active() const;
   LibraryIndex index() const;
+  // Whether a demonstration is being recorded (index().recording, without the entries).
+  bool recording() const;
   // "recording 'name', N samples", "active <id> vN" or "no active path".
   std::string status() const;
 
