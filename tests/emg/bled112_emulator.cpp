@@ -263,8 +263,17 @@ void Bled112Emulator::stream(std::int64_t now) {
   if (!stream_started_ || c_.stream_done || now < stream_t0_) return;
   const auto due_until = static_cast<std::uint64_t>((now - stream_t0_) / kPacketPeriodNs) + 1;
   const std::size_t n = s_.samples.size();
+  if (now < stalled_until_ns_) return;
+  std::size_t this_write = 0;
   while (next_packet_ < due_until) {
     const std::uint64_t p = next_packet_;
+    if (auto st = s_.stall_ms_at.find(p); st != s_.stall_ms_at.end() && !stalls_done_.count(p)) {
+      stalls_done_.insert(p);
+      stalled_until_ns_ = stream_t0_ + static_cast<std::int64_t>(p) * kPacketPeriodNs + st->second * kMs;
+      if (now < stalled_until_ns_) return;
+    }
+    if (s_.burst_packets_per_write > 0 && this_write == s_.burst_packets_per_write) return;
+    ++this_write;
     const std::uint64_t first = 2 * p;
     if (!s_.loop && first + 1 >= n) {
       c_.stream_done = true;

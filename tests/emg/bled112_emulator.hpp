@@ -19,6 +19,7 @@
 #pragma once
 
 #include <atomic>
+#include <map>
 #include <cstdint>
 #include <mutex>
 #include <set>
@@ -38,6 +39,12 @@ struct EmulatorScript {
   bool loop = false;                                        // else: stop at its end
   std::set<std::uint64_t> drop_packets;       // stream packets not sent (lost on the air)
   std::set<std::uint64_t> disconnect_at;      // stream packets at which the link drops
+  // The sender stalls (the dongle or the emulator descheduled) when this packet falls due,
+  // for the given milliseconds, then sends the backlog, at most `burst_packets_per_write`
+  // packets per write about 1 ms apart (0: all in one write), so that reads can end
+  // inside the burst.
+  std::map<std::uint64_t, int> stall_ms_at;
+  std::size_t burst_packets_per_write = 0;
   std::string link_path;                      // "": none; else a symlink to the pty
   // Line noise (a wrong device on the port, a wrong baud rate): random bytes at this rate
   // between the answers; with `mute` the emulator answers nothing at all (not a BLED112).
@@ -113,6 +120,8 @@ class Bled112Emulator {
   bool streaming_ = false, stream_started_ = false;
   std::int64_t stream_t0_ = 0;
   std::uint64_t next_packet_ = 0;
+  std::int64_t stalled_until_ns_ = -1;
+  std::set<std::uint64_t> stalls_done_;
   std::int64_t last_completed_ns_ = -1;
   std::int64_t disconnected_at_ns_ = -1;
   std::int64_t garbage_t0_ = -1;

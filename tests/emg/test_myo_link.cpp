@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <deque>
+#include <set>
 #include <vector>
 
 #include "avf/emg/myo_link.hpp"
@@ -251,6 +252,132 @@ TEST(MyoLink, ConnectsConfiguresStreamsAndReconnects) {
   EXPECT_EQ(s.link.rx_counters().packets_malformed, 0u);
   EXPECT_EQ(s.link.status().rx_bytes_discarded, 0u);
 }
+
+// Issue 15: a sender that stalls sends its backlog as a burst, and a read can end inside
+// it. The old decoder judged the lateness of each read's last packet alone and counted
+// whole rotations that all arrived (88 false lost samples in a loaded CI run). Now the
+// lateness of the packet after which the stream keeps its pace decides. Each case: 300
+// packets at 10 ms with 0-4 ms of jitter; the sender stalls before packet 100 and then
+// sends what fell due meanwhile in reads of `per_read` packets, 1 ms apart; `lost` are
+// packets never sent. Exactly the lost packets are counted, and every sample index
+// outside the burst is the stream's. Inside a burst, arrival times say nothing about
+// where a whole rotation went: the decoder puts it before the burst, so a burst packet's
+// index may be up to the burst's lost samples ahead of its own, never behind.
+struct BurstCase {
+  const char* name;
+  std::int64_t stall_ms;
+  std::size_t per_read;
+  std::set<std::uint64_t> lost;
+};
+
+void PrintTo(const BurstCase& c, std::ostream* os) { *os << c.name; }
+
+class CatchUpBurst : public ::testing::TestWithParam<BurstCase> {};
+
+TEST_P(CatchUpBurst, OnlyWhatNeverArrivedIsLost) {
+  const BurstCase& bc = GetParam();
+  Script s;
+  myo::MyoLinkParams p;
+  p.write_pace_s = 0.05;
+  s.link.configure(p);
+  s.link.start(s.now);
+  for (std::uint8_t c = 0; c < 3; ++c) {
+    EXPECT_EQ(s.next(), bytes_of(bgapi::connection_disconnect(c)));
+    s.respond(3, 0, {c, 0x86, 0x01});
+  }
+  scan_and_connect(s);
+  configure(s, p.write_pace_s, false);
+  std::vector<EmgSample> got;
+  std::uint64_t lost = 0;
+  EmgFrame f;
+  auto drain = [&] {
+    while (s.link.poll(s.now, f)) {
+      lost += f.lost_samples;
+      for (std::uint32_t i = 0; i < f.count; ++i) got.push_back(f.samples[i]);
+    }
+  };
+  auto packet_bytes = [](std::uint64_t k) {
+    const auto payload = emg_payload(k);
+    const auto b = bgapi::encode(bgapi::attribute_value_event(0, myo::kEmgHandles[k % 4], 1, payload));
+    return Bytes(b.data.begin(), b.data.begin() + static_cast<long>(b.size));
+  };
+  const std::int64_t t0 = s.now + 10 * kMs;
+  auto due = [&](std::uint64_t k) {
+    return t0 + static_cast<std::int64_t>(k) * 10 * kMs + static_cast<std::int64_t>(k % 3) * 2 * kMs;
+  };
+  constexpr std::uint64_t kStallAt = 100, kPackets = 300;
+  const std::int64_t resume = due(kStallAt) + bc.stall_ms * kMs;
+  std::uint64_t k = 0;
+  while (k < kPackets) {
+    if (k == kStallAt) {
+      // The backlog: everything due up to the resume, in reads of per_read packets.
+      std::int64_t t = resume;
+      while (k < kPackets && due(k) <= resume) {
+        Bytes read;
+        for (std::size_t n = 0; n < bc.per_read && k < kPackets && due(k) <= resume; ++k) {
+          if (bc.lost.count(k)) continue;
+          const Bytes b = packet_bytes(k);
+          read.insert(read.end(), b.begin(), b.end());
+          ++n;
+        }
+        s.now = t;
+        if (!read.empty()) s.link.feed(read, s.now);
+        drain();
+        t += kMs;
+      }
+      continue;
+    }
+    // Half-way to the next packet the link is polled, as myo-bridge does.
+    s.now = due(k) - 5 * kMs;
+    drain();
+    s.now = due(k);
+    if (!bc.lost.count(k)) s.link.feed(packet_bytes(k), s.now);
+    drain();
+    ++k;
+  }
+  s.now += 20 * kMs;
+  drain();
+  ASSERT_EQ(got.size(), 2 * (kPackets - bc.lost.size())) << bc.name;
+  EXPECT_EQ(lost, 2 * bc.lost.size()) << bc.name;
+  EXPECT_EQ(s.link.status().samples_lost, 2 * bc.lost.size()) << bc.name;
+  std::size_t i = 0;
+  std::uint64_t lost_in_burst = 0;
+  for (auto pk : bc.lost) lost_in_burst += bc.stall_ms > 0 && pk >= kStallAt && due(pk) <= resume ? 2 : 0;
+  for (std::uint64_t pk = 0; pk < kPackets; ++pk) {
+    if (bc.lost.count(pk)) continue;
+    const bool in_burst = bc.stall_ms > 0 && pk >= kStallAt && due(pk) <= resume;
+    if (in_burst) {
+      ASSERT_GE(got[i].sample_index, 2 * pk) << bc.name << ": packet " << pk;
+      ASSERT_LE(got[i].sample_index, 2 * pk + lost_in_burst) << bc.name << ": packet " << pk;
+    } else {
+      ASSERT_EQ(got[i].sample_index, 2 * pk) << bc.name << ": packet " << pk;
+    }
+    ASSERT_EQ(got[i + 1].sample_index, got[i].sample_index + 1) << bc.name << ": packet " << pk;
+    for (std::size_t c = 0; c < 8; ++c) {
+      ASSERT_EQ(got[i].channel[c], static_cast<std::int8_t>(static_cast<int>((6 * pk + c) % 200) - 100));
+    }
+    if (i > 0) {
+      EXPECT_GT(got[i].device_time_ns, got[i - 1].device_time_ns) << bc.name << ": packet " << pk;
+    }
+    i += 2;
+  }
+  EXPECT_EQ(s.link.frames_overflowed(), 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    MyoLink, CatchUpBurst,
+    ::testing::Values(
+        BurstCase{"150 ms stall, 15 packets in reads of 4", 150, 4, {}},
+        BurstCase{"150 ms stall, reads of 1", 150, 1, {}},
+        BurstCase{"150 ms stall, all in one read", 150, 100, {}},
+        BurstCase{"400 ms stall, reads of 7", 400, 7, {}},
+        BurstCase{"1.2 s stall (more than the decoder holds), reads of 10", 1200, 10, {}},
+        BurstCase{"a whole rotation lost in the stall", 150, 4, {104, 105, 106, 107}},
+        BurstCase{"a rotation and one more lost in the stall", 150, 4, {104, 105, 106, 107, 108}},
+        BurstCase{"a whole rotation lost at the stall's end", 150, 4, {112, 113, 114, 115}},
+        BurstCase{"a whole rotation lost at pace, no stall", 0, 1, {200, 201, 202, 203}},
+        BurstCase{"two rotations lost at pace, and a stall", 150, 3, {40, 41, 42, 43, 44, 45, 46, 47}}),
+    [](const ::testing::TestParamInfo<BurstCase>& param) { return "case" + std::to_string(param.index); });
 
 // Issue 15: garbage on the port (a wrong device, a wrong baud rate) went uncounted and
 // unlogged. Every byte that is no packet and every packet too short for the message it

@@ -223,6 +223,51 @@ TEST(MyoSerialSource, DroppedNotificationsAreCountedAsLost) {
   EXPECT_EQ(source.status().samples_received, 484u);
 }
 
+// Issue 15: under load the emulated dongle stalled and then sent its backlog in a burst
+// that reached the link over several reads; the link counted 88 samples lost that all
+// arrived. Here the sender stalls twice (150 ms and 300 ms) and writes the backlog three
+// packets at a time; in the second run a whole rotation inside the second stall never
+// leaves the armband.
+TEST(MyoSerialSource, AStalledSendersBurstIsNotALoss) {
+  const auto rec = recording();
+  for (const bool lose : {false, true}) {
+    EmulatorScript script;
+    script.samples = rec;
+    script.stall_ms_at = {{50, 150}, {120, 300}};
+    script.burst_packets_per_write = 3;
+    if (lose) script.drop_packets = {130, 131, 132, 133};
+    Bled112Emulator emu(script);
+    MyoSerialSource source;
+    source.configure(params(emu.port()));
+    source.start();
+    Collector c{source, {}, {}};
+    ASSERT_TRUE(c.until([&] {
+      const auto k = emu.counts();
+      return k.stream_done && c.samples.size() >= 2 * k.packets_sent;
+    })) << "lose " << lose;
+    const auto counts = emu.counts();
+    ASSERT_EQ(c.samples.size(), 2 * counts.packets_sent) << "lose " << lose;
+    const auto rows = sent_rows(emu, rec);
+    const auto sent = emu.sent();
+    for (std::size_t i = 0; i < c.samples.size(); ++i) {
+      ASSERT_EQ(c.samples[i].channel, rows[i]) << i;
+      // Outside the second burst every index is the recording's; inside it a lost rotation
+      // may be placed before the burst (arrival times cannot say where it went).
+      const std::uint64_t truth = sent[i / 2].first_sample + i % 2;
+      if (sent[i / 2].packet >= 120 && sent[i / 2].packet < 150) {
+        EXPECT_GE(c.samples[i].sample_index, truth) << i;
+        EXPECT_LE(c.samples[i].sample_index, truth + (lose ? 8 : 0)) << i;
+      } else {
+        EXPECT_EQ(c.samples[i].sample_index, truth) << i;
+      }
+    }
+    EXPECT_EQ(c.lost(), lose ? 8u : 0u);
+    EXPECT_EQ(source.status().samples_lost, lose ? 8u : 0u);
+    EXPECT_EQ(c.gap_frames(), lose ? 1 : 0);
+    source.stop();
+  }
+}
+
 TEST(MyoSerialSource, AnUnpluggedDongleIsReopenedAndTheArmbandReconfigured) {
   const auto rec = recording();
   const auto dir = std::filesystem::temp_directory_path() / ("avf-myo-unplug-" + std::to_string(::getpid()));

@@ -64,53 +64,114 @@ std::string format_mac(const bgapi::Address& a) {
 
 void EmgNotificationDecoder::reset() noexcept { *this = EmgNotificationDecoder{}; }
 
+void EmgNotificationDecoder::restart() noexcept {
+  release(0);
+  have_stream_ = false;
+}
+
 bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::uint8_t> value,
-                                    std::int64_t now_ns, EmgFrame& out, bool arrival_known) noexcept {
+                                    std::int64_t now_ns, bool arrival_known) noexcept {
   int ch = -1;
   for (int k = 0; k < 4; ++k) {
     if (kEmgHandles[static_cast<std::size_t>(k)] == handle) ch = k;
   }
   if (ch < 0 || value.size() < 2 * kChannels) return false;
-  std::uint32_t lost_samples = 0;
-  bool gap = false;
+  value = value.first(2 * kChannels);
   if (!have_stream_) {
+    std::uint32_t missed_samples = 0;
+    bool gap = false;
     if (ever_) {
       // Reconnected: the samples missed meanwhile, from the clock.
       const std::int64_t predicted = origin_ns_ + static_cast<std::int64_t>(next_index_) * kPeriod;
       const std::int64_t first = now_ns - kPeriod;
       const std::int64_t missed = first > predicted ? (first - predicted + kPeriod / 2) / kPeriod : 0;
       next_index_ += static_cast<std::uint64_t>(missed);
-      lost_samples = static_cast<std::uint32_t>(missed);
+      missed_samples = static_cast<std::uint32_t>(missed);
       lost_packets_ += static_cast<std::uint64_t>(missed / 2);
       gap = true;
     }
     // The packet's second sample is taken to be at its arrival.
     origin_ns_ = now_ns - kPeriod - static_cast<std::int64_t>(next_index_) * kPeriod;
     have_stream_ = ever_ = true;
-  } else {
-    const int expected = (last_char_ + 1) % 4;
-    const int r = (ch - expected + 4) % 4;  // packets skipped in the rotation
-    const std::int64_t predicted = origin_ns_ + static_cast<std::int64_t>(next_index_ + 1) * kPeriod;
-    // Rounded: a whole lost rotation shows as about 4 packet periods of lateness.
-    const std::int64_t late_packets = (now_ns - predicted + kPacketPeriod / 2) / kPacketPeriod;
-    const std::int64_t rotations = arrival_known && late_packets - r >= 4 ? (late_packets - r) / 4 : 0;
-    const std::int64_t lost = r + 4 * rotations;
+    emit(value, now_ns, missed_samples, gap, false);
+    last_char_ = ch;
+    return true;
+  }
+  const int expected = (last_char_ + 1) % 4;
+  const int skipped = (ch - expected + 4) % 4;  // packets skipped in the rotation
+  last_char_ = ch;
+  if (held_count_ > 0) {
+    const Held& last = held_[held_count_ - 1];
+    if (now_ns - last.now_ns >= kPacketPeriod / 2) {
+      release(last.arrival_known && last.late_packets >= 4 ? last.late_packets / 4 : 0);
+    } else if (held_count_ == kMaxHeld) {
+      release(0);  // still in the burst: its lateness so far is queueing, no evidence of loss
+    }
+  }
+  // Lateness against the index this packet has if nothing beyond the rotation was lost
+  // (held packets before it included). Rounded: a whole lost rotation shows as about 4
+  // packet periods.
+  const std::int64_t predicted =
+      origin_ns_ + static_cast<std::int64_t>(next_index_ + held_samples_ + 1) * kPeriod;
+  const std::int64_t late_packets = (now_ns - predicted + kPacketPeriod / 2) / kPacketPeriod - skipped;
+  if (held_count_ > 0 || (arrival_known && late_packets >= 4)) {
+    Held& h = held_[held_count_++];
+    std::copy(value.begin(), value.end(), h.value.begin());
+    h.now_ns = now_ns;
+    h.skipped = skipped;
+    h.late_packets = late_packets;
+    h.arrival_known = arrival_known;
+    held_samples_ += static_cast<std::uint64_t>(2 * skipped + 2);
+    return true;
+  }
+  if (skipped > 0) {
+    lost_packets_ += static_cast<std::uint64_t>(skipped);
+    next_index_ += static_cast<std::uint64_t>(2 * skipped);
+  }
+  emit(value, now_ns, static_cast<std::uint32_t>(2 * skipped), skipped > 0, arrival_known);
+  return true;
+}
+
+void EmgNotificationDecoder::tick(std::int64_t now_ns) noexcept {
+  if (held_count_ == 0) return;
+  const Held& last = held_[held_count_ - 1];
+  if (now_ns - last.now_ns >= kPacketPeriod / 2) {
+    release(last.arrival_known && last.late_packets >= 4 ? last.late_packets / 4 : 0);
+  }
+}
+
+void EmgNotificationDecoder::release(std::int64_t rotations) noexcept {
+  for (std::size_t i = 0; i < held_count_; ++i) {
+    const Held& h = held_[i];
+    const std::int64_t lost = h.skipped + (i == 0 ? 4 * rotations : 0);
     if (lost > 0) {
-      gap = true;
-      lost_samples = static_cast<std::uint32_t>(2 * lost);
       lost_packets_ += static_cast<std::uint64_t>(lost);
       next_index_ += static_cast<std::uint64_t>(2 * lost);
     }
-    // Follow the host clock slowly (see the header).
-    const std::int64_t late =
-        now_ns - (origin_ns_ + static_cast<std::int64_t>(next_index_ + 1) * kPeriod);
-    if (arrival_known) origin_ns_ += late < 0 ? std::max<std::int64_t>(late, -1'000'000) : late / 1000;
+    emit(h.value, h.now_ns, static_cast<std::uint32_t>(2 * lost), lost > 0, h.arrival_known);
   }
+  held_count_ = 0;
+  held_samples_ = 0;
+}
+
+void EmgNotificationDecoder::emit(std::span<const std::uint8_t> value, std::int64_t now_ns,
+                                  std::uint32_t lost_samples, bool gap, bool follow_clock) noexcept {
+  // Follow the host clock slowly (see the header).
+  if (follow_clock) {
+    const std::int64_t late = now_ns - (origin_ns_ + static_cast<std::int64_t>(next_index_ + 1) * kPeriod);
+    origin_ns_ += late < 0 ? std::max<std::int64_t>(late, -1'000'000) : late / 1000;
+  }
+  if (ready_count_ == ready_.size()) {  // nobody pops: the oldest goes, counted
+    ready_head_ = (ready_head_ + 1) % ready_.size();
+    --ready_count_;
+    ++frames_dropped_;
+  }
+  Ready& out = ready_[(ready_head_ + ready_count_) % ready_.size()];
+  ++ready_count_;
   out.stamp_ns = now_ns;
   out.seq = seq_++;
   out.flags = gap ? kFrameGap : 0;
   out.lost_samples = lost_samples;
-  out.count = 2;
   for (std::size_t k = 0; k < 2; ++k) {
     EmgSample& s = out.samples[k];
     s.sample_index = next_index_ + k;
@@ -122,8 +183,21 @@ bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::u
   }
   lost_samples_ += lost_samples;
   next_index_ += 2;
-  last_char_ = ch;
   ++packets_;
+}
+
+bool EmgNotificationDecoder::pop(EmgFrame& out) noexcept {
+  if (ready_count_ == 0) return false;
+  const Ready& r = ready_[ready_head_];
+  out.stamp_ns = r.stamp_ns;
+  out.seq = r.seq;
+  out.flags = r.flags;
+  out.lost_samples = r.lost_samples;
+  out.count = 2;
+  out.samples[0] = r.samples[0];
+  out.samples[1] = r.samples[1];
+  ready_head_ = (ready_head_ + 1) % ready_.size();
+  --ready_count_;
   return true;
 }
 
@@ -217,7 +291,7 @@ void MyoLink::transport_lost(std::int64_t now_ns) noexcept {
   decoder_.restart();
   state_ = LinkState::kIdle;
   rate_window_start_ = now_ns;
-  rate_window_samples_ = 0;
+  rate_window_packets_ = decoder_.packets();
   measured_rate_hz_ = 0;
 }
 
@@ -384,12 +458,9 @@ void MyoLink::handle(const bgapi::Packet& p, std::int64_t now_ns) noexcept {
       battery_ = std::min<int>(v->value[0], 100);
       return;
     }
-    EmgFrame f;
-    if (decoder_.decode(v->handle, {v->value.data(), v->length}, now_ns, f, arrival_known_)) {
+    if (decoder_.decode(v->handle, {v->value.data(), v->length}, now_ns, arrival_known_)) {
       last_emg_ns_ = now_ns;
-      rate_window_samples_ += f.count;
       ever_streamed_ = true;
-      push_frame(f);
     }
     return;
   }
@@ -397,22 +468,12 @@ void MyoLink::handle(const bgapi::Packet& p, std::int64_t now_ns) noexcept {
   ++(bgapi::used_event(p) ? malformed_packets_ : ignored_packets_);
 }
 
-void MyoLink::push_frame(const EmgFrame& f) {
-  if (frame_count_ == frames_.size()) {
-    // Nobody polls: drop the oldest, count it.
-    frame_head_ = (frame_head_ + 1) % frames_.size();
-    --frame_count_;
-    ++frames_overflowed_;
-  }
-  frames_[(frame_head_ + frame_count_) % frames_.size()] = f;
-  ++frame_count_;
-}
-
 void MyoLink::tick(std::int64_t now_ns) noexcept {
+  decoder_.tick(now_ns);
   if (now_ns - rate_window_start_ >= 1'000'000'000) {
-    measured_rate_hz_ = static_cast<double>(rate_window_samples_) * 1e9 /
+    measured_rate_hz_ = 2.0 * static_cast<double>(decoder_.packets() - rate_window_packets_) * 1e9 /
                         static_cast<double>(now_ns - rate_window_start_);
-    rate_window_samples_ = 0;
+    rate_window_packets_ = decoder_.packets();
     rate_window_start_ = now_ns;
   }
   if (awaiting_ && now_ns >= await_deadline_) {
@@ -453,11 +514,7 @@ void MyoLink::tick(std::int64_t now_ns) noexcept {
 
 bool MyoLink::poll(std::int64_t now_ns, EmgFrame& out) {
   tick(now_ns);
-  if (frame_count_ == 0) return false;
-  out = frames_[frame_head_];
-  frame_head_ = (frame_head_ + 1) % frames_.size();
-  --frame_count_;
-  return true;
+  return decoder_.pop(out);
 }
 
 EmgSourceStatus MyoLink::status() const {

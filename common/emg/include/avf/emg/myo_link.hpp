@@ -71,32 +71,78 @@ std::string format_mac(const bgapi::Address& wire);
 //   Whole rotations (4 packets) are invisible to that; the arrival time resolves them:
 //   a packet later than predicted by 4 or more packet periods (rounded: 35 ms or more)
 //   beyond what the rotation explains adds whole rotations.
+//   A late packet may also be the head of a catch-up burst: a sender that stalled sends
+//   its backlog at once, and a read can end inside it. So a late packet is held, and
+//   every packet that follows it within half a packet period joins it (the burst goes
+//   on); the lateness of the last one, the packet after which the stream keeps its pace,
+//   decides. The whole rotations it shows are lost before the first held packet, and the
+//   held packets are released in order, at the next packet or once half a packet period
+//   has passed (tick()). At most kMaxHeld packets (0.64 s of stream) are held: a longer
+//   burst releases them with no lost rotation (inside a burst, lateness is queueing) and
+//   goes on with the rest. A stream in step is never held.
 //   Times: sample k is at origin + k * 5 ms. The origin is set from the first packet
 //   (its second sample at its arrival) and follows the host clock slowly: an early
 //   arrival pulls it earlier by at most 1 ms per packet, lateness pushes it later by
 //   1/1000 of the lateness, so times stay monotonic and 5 ms apart.
 class EmgNotificationDecoder {
  public:
+  static constexpr std::size_t kMaxHeld = 64;
+
   // Forgets the stream: the next packet starts a new origin. Indexes continue; after a
-  // reconnect the samples missed while disconnected are estimated from the clock.
-  void restart() noexcept { have_stream_ = false; }
+  // reconnect the samples missed while disconnected are estimated from the clock. Held
+  // packets are released first, with no lost rotation (nothing showed one).
+  void restart() noexcept;
   void reset() noexcept;
-  // handle: one of kEmgHandles; value: 16 bytes. Returns false (and leaves `out`) if the
-  // packet is not an EMG notification of the expected size.
+  // handle: one of kEmgHandles; value: 16 bytes. Returns false if the packet is not an
+  // EMG notification of the expected size. `arrival_known`: the packet is the last of its
+  // read (the others waited in a buffer, their arrival time is unknown). The frames it
+  // completes come out of pop(), in stream order.
   bool decode(std::uint16_t handle, std::span<const std::uint8_t> value, std::int64_t now_ns,
-              EmgFrame& out, bool arrival_known = true) noexcept;
+              bool arrival_known = true) noexcept;
+  // Releases held packets once half a packet period has passed without another.
+  void tick(std::int64_t now_ns) noexcept;
+  bool pop(EmgFrame& out) noexcept;
+  std::size_t held() const { return held_count_; }
   std::uint64_t packets() const { return packets_; }
   std::uint64_t lost_packets() const { return lost_packets_; }
   // Samples lost: 2 per lost packet, and after a reconnection the clock's estimate
   // (which may be odd).
   std::uint64_t lost_samples() const { return lost_samples_; }
   std::uint64_t samples() const { return next_index_; }
+  // Frames pop() never took before the ready queue was full.
+  std::uint64_t frames_dropped() const { return frames_dropped_; }
 
  private:
+  struct Held {
+    std::array<std::uint8_t, 2 * kChannels> value{};
+    std::int64_t now_ns = 0;
+    int skipped = 0;                // packets lost in the rotation just before it
+    std::int64_t late_packets = 0;  // beyond the rotation, against the tentative index
+    bool arrival_known = false;
+  };
+  void release(std::int64_t rotations) noexcept;
+  // One frame of `value` at next_index_ (the caller has added the lost samples before it).
+  void emit(std::span<const std::uint8_t> value, std::int64_t now_ns, std::uint32_t lost_samples, bool gap,
+            bool follow_clock) noexcept;
+
   bool have_stream_ = false, ever_ = false;
   int last_char_ = -1;
   std::int64_t origin_ns_ = 0;
   std::uint64_t next_index_ = 0, packets_ = 0, lost_packets_ = 0, lost_samples_ = 0, seq_ = 0;
+  std::array<Held, kMaxHeld> held_{};
+  std::size_t held_count_ = 0;
+  std::uint64_t held_samples_ = 0;  // samples of the held packets and their rotation skips
+  // Decoded frames until pop(): room for three whole releases of held packets (1.9 s of
+  // stream); a fuller queue drops its oldest, counted.
+  struct Ready {
+    std::int64_t stamp_ns = 0;
+    std::uint64_t seq = 0;
+    std::uint32_t flags = 0, lost_samples = 0;
+    std::array<EmgSample, 2> samples{};
+  };
+  std::array<Ready, 3 * kMaxHeld> ready_{};
+  std::size_t ready_head_ = 0, ready_count_ = 0;
+  std::uint64_t frames_dropped_ = 0;
 };
 
 struct MyoLinkParams {
@@ -154,7 +200,7 @@ class MyoLink final : public EmgSource {
   std::optional<bgapi::Address> device() const { return target_; }
   std::uint8_t connection() const { return conn_; }
   double current_backoff_s() const { return backoff_s_; }
-  std::uint64_t frames_overflowed() const { return frames_overflowed_; }
+  std::uint64_t frames_overflowed() const { return decoder_.frames_dropped(); }
   // What the dongle sent that was of no use, since configure(): garbage on the port (a
   // wrong device or baud rate) shows as discarded bytes and malformed packets (also in
   // status()); ignored packets are well formed but not for us (other events, responses
@@ -178,7 +224,6 @@ class MyoLink final : public EmgSource {
   void begin_configuration(std::int64_t now_ns);
   void send_write(std::int64_t now_ns);
   void fail(std::int64_t now_ns, bool disconnect);
-  void push_frame(const EmgFrame& f);
   static std::int64_t ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
 
   MyoLinkParams p_;
@@ -208,9 +253,6 @@ class MyoLink final : public EmgSource {
   // Streaming.
   EmgNotificationDecoder decoder_;
   std::int64_t last_emg_ns_ = 0, streaming_since_ns_ = 0;
-  std::array<EmgFrame, 64> frames_{};
-  std::size_t frame_head_ = 0, frame_count_ = 0;
-  std::uint64_t frames_overflowed_ = 0;
   std::uint64_t malformed_packets_ = 0, ignored_packets_ = 0;
   // Backoff and status.
   double backoff_s_ = 0.5;
@@ -219,7 +261,7 @@ class MyoLink final : public EmgSource {
   std::uint32_t reconnects_ = 0;
   int battery_ = -1;
   std::int64_t rate_window_start_ = 0;
-  std::uint64_t rate_window_samples_ = 0;
+  std::uint64_t rate_window_packets_ = 0;  // decoder_.packets() at rate_window_start_
   double measured_rate_hz_ = 0;
 };
 
