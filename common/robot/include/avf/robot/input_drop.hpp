@@ -11,7 +11,12 @@
 //   request()    the command listener: a window of `ticks` ticks of one input
 //   begin_tick() the control thread, before tick seq publishes its state: a pending
 //                window starts at seq (no sample for seq can have arrived yet); a running
-//                one ends once seq reaches its end
+//                one stops at its end and drains: a sample of the window that comes late
+//                (after its tick gave up waiting) is still the window's, discarded and
+//                counted. A peer sends its samples in order on a reliable topic, so the
+//                first sample of a tick after the window (seen by discard()) means every
+//                sample of the window has come: the window is done. A peer that sends
+//                nothing more ends the drain after as many ticks as the window had
 //   discard()    the input's listener: whether this sample is dropped (counted)
 //   take_done()  the reply thread: the command id, the ticks and the count to answer
 // The control thread and the listeners only load, store and add atomics.
@@ -52,16 +57,24 @@ class InputDrop {
       until_.store(seq + ticks_.load(std::memory_order_relaxed), std::memory_order_relaxed);
       state_.store(kActive, std::memory_order_release);
     } else if (s == kActive && seq >= until_.load(std::memory_order_relaxed)) {
-      state_.store(kDone, std::memory_order_release);
+      state_.store(kDraining, std::memory_order_release);
+    } else if (s == kDraining &&
+               seq >= until_.load(std::memory_order_relaxed) + ticks_.load(std::memory_order_relaxed)) {
+      finish_drain();
     }
   }
 
   // An input's listener: true if the sample of `input` for tick `seq` (its seq for the
   // command and the wrench, the current tick for the pedal) is to be dropped.
   bool discard(DriverInput input, std::uint64_t seq) {
-    if (state_.load(std::memory_order_acquire) != kActive) return false;
+    const auto s = state_.load(std::memory_order_acquire);
+    if (s != kActive && s != kDraining) return false;
     if (input_.load(std::memory_order_relaxed) != static_cast<std::uint8_t>(input)) return false;
-    if (seq < from_.load(std::memory_order_relaxed) || seq >= until_.load(std::memory_order_relaxed)) return false;
+    if (seq >= until_.load(std::memory_order_relaxed)) {
+      if (s == kDraining) finish_drain();  // the peer is past the window: nothing of it is on its way
+      return false;
+    }
+    if (seq < from_.load(std::memory_order_relaxed)) return false;
     discarded_.fetch_add(1, std::memory_order_relaxed);
     return true;
   }
@@ -70,7 +83,11 @@ class InputDrop {
   bool take_done(Done& done);
 
  private:
-  enum : std::uint8_t { kIdle, kPending, kActive, kDone };
+  enum : std::uint8_t { kIdle, kPending, kActive, kDraining, kDone };
+  void finish_drain() {
+    std::uint8_t expected = kDraining;  // the control thread or a listener, whichever comes first
+    state_.compare_exchange_strong(expected, kDone, std::memory_order_acq_rel);
+  }
   std::atomic<std::uint8_t> state_{kIdle};
   std::atomic<std::uint8_t> input_{0};
   std::atomic<std::uint64_t> command_id_{0}, ticks_{0}, from_{0}, until_{0}, discarded_{0};
