@@ -1,12 +1,16 @@
 // fixture-controller: the shell around avf::fixture::VirtualFixture. Threads (docs/fixture.md):
-//   RobotState listener   converts the sample and puts it in a Mailbox, nothing else;
-//   fc-control            woken by it (SCHED_FIFO at fixture.realtime.fifo_priority if > 0):
-//                         takes the newest path, activation and parameters through
-//                         non-blocking hand-offs, runs the law, writes the FixtureCommand
-//                         with the state's seq and queues the telemetry (dropped and
-//                         counted when full); never allocates, locks, logs, throws or frees;
+//   RobotState listener   the control thread: the middleware's thread that delivers the
+//                         states runs the law itself (no hand-off to another thread, so
+//                         no wake-up between a state and its answer). It takes every
+//                         state that has arrived, answers the newest (the older ones are
+//                         counted as skipped), takes the newest path, activation and
+//                         parameters through non-blocking hand-offs, writes the
+//                         FixtureCommand with the state's seq and queues the telemetry
+//                         (dropped and counted when full). On its first state it applies
+//                         fixture.realtime to itself (SCHED_FIFO, CPU). It never
+//                         allocates, locks, logs, throws or frees;
 //   fc-telemetry          normal priority: writes FixtureState in batches every 10 ms,
-//                         frees released paths;
+//                         frees released paths, logs what the real-time switch did;
 //   other listeners       build paths and check live parameter requests against the
 //                         bounds and the robot's force budget (fixture::LiveParameters),
 //                         answer them (CommandReply), then hand them over.
@@ -16,7 +20,7 @@
 #include <thread>
 
 #include "avf/core/latest.hpp"
-#include "avf/core/mailbox.hpp"
+#include "avf/core/periodic_loop.hpp"
 #include "avf/dds/command_responder.hpp"
 #include "avf/dds/fixture_msg.hpp"
 #include "avf/dds/path_msg.hpp"
@@ -69,7 +73,6 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
   // DEGRADED until robot-driver's budget is known: live requests are refused meanwhile.
   std::atomic<bool> have_budget{false};
 
-  Mailbox<dds::RobotStateSample> robot_states;
   fixture::PathHandoff paths;
   Latest<ActivationBox> activation_box;
   Latest<fixture::FixtureParams> params_box;
@@ -80,55 +83,15 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
   parameter_writer.write(params_msg);  // latched: shows every reader what is in force
   const auto activation_timeout_ns = static_cast<std::int64_t>(p.activation_timeout_s * 1e9);
 
-  std::jthread control([&](std::stop_token stop) {
-    pthread_setname_np(pthread_self(), "fc-control");
-    const auto rt = apply_realtime(p.realtime());
-    for (const auto& a : rt.applied) ctx.log().info("control thread real-time: {}", a);
-    for (const auto& f : rt.failed) ctx.log().warn("control thread real-time: {}", f);
-    // From here on: no allocation, no blocking lock, no logging, no exception, no free.
-    fixture::PathHandoff::Entry path;
-    ActivationBox activation;
-    fixture::FixtureParams next;
-    fixture::FixtureInput in;
-    dds::RobotStateSample state;
-    dds::FixtureTelemetry tick;
-    msg::FixtureCommand command;
-    std::uint64_t activation_seen = 0, params_seen = 0, last_handoff = 0;
-    std::uint32_t events = robot_states.events();
-    while (!stop.stop_requested()) {
-      if (!robot_states.wait_change(events, monotonic_ns() + 100'000'000)) continue;
-      events = robot_states.events();
-      if (!robot_states.read(state) || state.handoff == last_handoff) continue;
-      // A state overwritten before this thread took it was not answered: counted.
-      if (state.handoff > last_handoff + 1) {
-        states_skipped.fetch_add(static_cast<std::int64_t>(state.handoff - last_handoff - 1));
-      }
-      last_handoff = state.handoff;
-      if (paths.try_take(path)) vf.set_path(path.path.get());
-      activation_box.try_take(activation, activation_seen);
-      if (params_box.try_take(next, params_seen) && !vf.try_configure(next)) params_rejected.fetch_add(1);
-      const bool fresh = monotonic_ns() - activation.received_ns < activation_timeout_ns;
-      dds::to_input(state, fresh ? activation.gamma : 0.0, fresh && activation.clutch_open,
-                    fixture_on.load(std::memory_order_relaxed) && within_budget.load(std::memory_order_relaxed) &&
-                        (!p.require_robot_enable || state.enabled),
-                    in);
-      vf.update(in, tick.out);
-      if (tick.out.input_rejected) inputs_rejected.fetch_add(1, std::memory_order_relaxed);
-      dds::to_msg(tick.out, state.stamp_ns, state.seq, path.label.version, command);
-      command_writer.write(command);
-      answered.fetch_add(1, std::memory_order_relaxed);
-      tick.stamp_ns = state.stamp_ns;
-      tick.seq = state.seq;
-      tick.path = path.label;
-      tick.gamma = in.gamma;
-      if (!telemetry->try_push(tick)) telemetry_dropped.fetch_add(1, std::memory_order_relaxed);
-    }
-  });
+  // fixture.realtime for the thread that delivers the states; fc-telemetry logs what it
+  // did (the control thread never logs).
+  ThreadRealtime control_realtime(p.realtime());
 
   std::jthread telemetry_writer([&](std::stop_token stop) {
     pthread_setname_np(pthread_self(), "fc-telemetry");
     dds::FixtureTelemetry tick;
     msg::FixtureState state;
+    RealtimeReport rt;
     auto drain = [&] {
       while (telemetry->try_pop(tick)) {
         dds::to_msg(tick, state);
@@ -138,18 +101,56 @@ void run(ServiceContext& ctx, fixture::ControllerParams& p) {
     while (!stop.stop_requested()) {
       drain();
       paths.collect();  // paths the control thread let go of are freed here
+      if (control_realtime.take_report(rt)) {
+        for (const auto& a : rt.applied) ctx.log().info("control thread real-time: {}", a);
+        for (const auto& f : rt.failed) ctx.log().warn("control thread real-time: {}", f);
+      }
       std::this_thread::sleep_for(kTelemetryPeriod);
     }
     drain();
   });
 
-  std::uint64_t handoffs = 0;  // touched by the RobotState listener only
-  dds::RobotStateSample sample;
-  dds::Reader<msg::RobotState> state_reader(ctx.participant(), [&](const msg::RobotState& m, const auto&) {
-    dds::from_msg(m, sample);
-    sample.handoff = ++handoffs;
-    robot_states.put(sample);
-  });
+  // The control thread's state: touched by the RobotState listener only. From its first
+  // state on: no allocation, no blocking lock, no logging, no exception, no free.
+  fixture::PathHandoff::Entry path;
+  ActivationBox activation;
+  fixture::FixtureParams next;
+  fixture::FixtureInput in;
+  dds::RobotStateSample robot;
+  dds::FixtureTelemetry tick;
+  msg::FixtureCommand command;
+  std::uint64_t activation_seen = 0, params_seen = 0, batch = 0;
+  auto control = [&] {
+    control_realtime.apply_here("fc-control");  // allocates once per thread, before its first answer
+    // States that came together: only the newest is answered; the others were not.
+    if (batch > 1) states_skipped.fetch_add(static_cast<std::int64_t>(batch - 1), std::memory_order_relaxed);
+    batch = 0;
+    if (paths.try_take(path)) vf.set_path(path.path.get());
+    activation_box.try_take(activation, activation_seen);
+    if (params_box.try_take(next, params_seen) && !vf.try_configure(next)) params_rejected.fetch_add(1);
+    const bool fresh = monotonic_ns() - activation.received_ns < activation_timeout_ns;
+    dds::to_input(robot, fresh ? activation.gamma : 0.0, fresh && activation.clutch_open,
+                  fixture_on.load(std::memory_order_relaxed) && within_budget.load(std::memory_order_relaxed) &&
+                      (!p.require_robot_enable || robot.enabled),
+                  in);
+    vf.update(in, tick.out);
+    if (tick.out.input_rejected) inputs_rejected.fetch_add(1, std::memory_order_relaxed);
+    dds::to_msg(tick.out, robot.stamp_ns, robot.seq, path.label.version, command);
+    command_writer.write(command);
+    answered.fetch_add(1, std::memory_order_relaxed);
+    tick.stamp_ns = robot.stamp_ns;
+    tick.seq = robot.seq;
+    tick.path = path.label;
+    tick.gamma = in.gamma;
+    if (!telemetry->try_push(tick)) telemetry_dropped.fetch_add(1, std::memory_order_relaxed);
+  };
+  dds::Reader<msg::RobotState> state_reader(
+      ctx.participant(),
+      [&](const msg::RobotState& m, const auto&) {
+        dds::from_msg(m, robot);
+        ++batch;
+      },
+      control);
 
   std::mutex status_mutex;
   std::string status = "no path: rendering no force";

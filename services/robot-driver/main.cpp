@@ -112,12 +112,18 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
 
   // Every DDS entity and the service thread before the real-time switch below.
   dds::Writer<msg::RobotState> state_writer(ctx.participant());
+  // The input listeners hand the control thread what each tick waits for: with
+  // realtime.fifo_priority set they run SCHED_FIFO one below it, on realtime.cpu, so that
+  // a command or a wrench is not kept waiting behind the lab's other processes.
+  ThreadRealtime input_realtime(robot::input_listener_realtime(p.realtime()));
   dds::Reader<msg::FixtureCommand> cmd_reader(ctx.participant(), [&](const msg::FixtureCommand& c, const auto&) {
+    input_realtime.apply_here("rd-input");
     if (drop.discard(robot::DriverInput::kFixtureCommand, c.seq())) return;
     if (c.seq() < current_tick.load(std::memory_order_acquire)) heartbeat.late_commands->fetch_add(1);
     commands.put(to_sample(c));
   });
   dds::Reader<msg::HandWrench> wrench_reader(ctx.participant(), [&](const msg::HandWrench& w, const auto&) {
+    input_realtime.apply_here("rd-input");
     if (drop.discard(robot::DriverInput::kHandWrench, w.seq())) return;
     if (w.seq() < current_tick.load(std::memory_order_acquire)) heartbeat.late_hand_wrenches->fetch_add(1);
     const robot::HandWrenchSample s = to_sample(w);
@@ -153,6 +159,10 @@ void run(ServiceContext& ctx, robot::DriverServiceParams& p) {
     while (!stop.stop_requested() && !ctx.stop_requested()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
       if (robot::DriverMode m{}; mode_signal.changed(m)) heartbeat.set_mode(m);
+      if (RealtimeReport r; input_realtime.take_report(r)) {
+        for (const auto& a : r.applied) ctx.log().info("input listener real-time: {}", a);
+        for (const auto& f : r.failed) ctx.log().warn("input listener real-time: {}", f);
+      }
       if (robot::InputDrop::Done d; drop.take_done(d)) {
         const std::string text = "fault injection: discarded " + std::to_string(d.discarded) + " " +
                                  robot::to_string(d.input) + " samples of ticks " + std::to_string(d.from_tick) +

@@ -2,6 +2,11 @@
 // properties that hold on a noisy machine (no timing thresholds).
 #include <gtest/gtest.h>
 
+#include <sys/prctl.h>
+
+#include <atomic>
+#include <thread>
+
 #include "avf/core/periodic_loop.hpp"
 
 namespace avf {
@@ -81,6 +86,54 @@ TEST(PeriodicLoop, StallSkipsMissedDeadlinesInsteadOfBursting) {
   // just past the skipped ones: no burst of back-to-back ticks for the slept-through ones.
   EXPECT_EQ(loop.next_deadline_ns() - late_deadline, static_cast<std::int64_t>(skipped + 1) * kMs);
   EXPECT_GT(loop.next_deadline_ns(), stall_end);
+}
+
+}  // namespace
+}  // namespace avf
+
+namespace avf {
+namespace {
+
+unsigned long timer_slack_here() { return static_cast<unsigned long>(prctl(PR_GET_TIMERSLACK, 0, 0, 0, 0)); }
+
+// Issue 17: the middleware's listener thread that runs fixture-controller's law (and
+// robot-driver's input listeners) gets the real-time options on its first callback.
+TEST(ThreadRealtime, EachNewThreadIsSwitchedOnceAndTheFirstReportIsTakenOnce) {
+  RealtimeOptions o;
+  o.low_timer_slack = true;  // the one step an unprivileged test can see take effect
+  ThreadRealtime rt(o);
+  RealtimeReport report;
+  EXPECT_FALSE(rt.take_report(report));  // nothing applied yet
+  unsigned long slack_a = 0, slack_b = 0, slack_other = 0;
+  // Thread a stays alive while b runs: a thread id is reused once its thread has ended.
+  std::atomic<int> step{0};
+  std::thread a([&] {
+    rt.apply_here("rt-test-a");
+    rt.apply_here("rt-test-a");  // the same thread again: nothing more
+    slack_a = timer_slack_here();
+    step.store(1);
+    while (step.load() != 2) std::this_thread::yield();
+  });
+  while (step.load() != 1) std::this_thread::yield();
+  EXPECT_EQ(rt.threads(), 1u);
+  std::thread b([&] {
+    rt.apply_here(nullptr);
+    slack_b = timer_slack_here();
+  });
+  b.join();
+  step.store(2);
+  a.join();
+  std::thread other([&] { slack_other = timer_slack_here(); });
+  other.join();
+  EXPECT_EQ(rt.threads(), 2u);
+  EXPECT_EQ(slack_a, 1u);
+  EXPECT_EQ(slack_b, 1u);
+  EXPECT_GT(slack_other, 1u);  // a thread that never called it keeps the default (50 us)
+  ASSERT_TRUE(rt.take_report(report));
+  ASSERT_EQ(report.applied.size(), 1u);
+  EXPECT_EQ(report.applied[0], "timer slack 1 ns");
+  EXPECT_TRUE(report.failed.empty());
+  EXPECT_FALSE(rt.take_report(report));  // once
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "avf/robot/responder_presence.hpp"
+#include "avf/robot/service_params.hpp"
 
 namespace avf::robot {
 namespace {
@@ -179,6 +180,18 @@ TEST(ResponderPresenceDeathTest, ABadConfigurationIsABrokenInvariant) {
   ResponderPresence r;
   EXPECT_DEATH(r.configure({.full_wait_ns = 1000, .gone_wait_ns = 2000, .timeouts_to_gone = 1}), "");
   EXPECT_DEATH(r.configure({.full_wait_ns = 1000, .gone_wait_ns = 10, .timeouts_to_gone = 0}), "");
+}
+
+// The input listeners that hand the waited-for samples over run just below the control
+// thread, on its CPU; without real-time settings they stay normal.
+TEST(InputListenerRealtime, OneBelowTheControlThreadOnItsCpu) {
+  const RealtimeOptions rt = input_listener_realtime({.lock_memory = true, .fifo_priority = 80, .cpu = 1});
+  EXPECT_EQ(rt.fifo_priority, 79);
+  EXPECT_EQ(rt.cpu, 1);
+  EXPECT_FALSE(rt.lock_memory);
+  EXPECT_EQ(input_listener_realtime({.fifo_priority = 1}).fifo_priority, 1);
+  EXPECT_EQ(input_listener_realtime({.fifo_priority = 0, .cpu = -1}).fifo_priority, 0);
+  EXPECT_EQ(input_listener_realtime({.fifo_priority = 0, .cpu = -1}).cpu, -1);
 }
 
 }  // namespace

@@ -5,7 +5,7 @@
 #     force ramped to zero within release_time_s, back to ACTIVE when commands return;
 #     NaN and absurd commands rejected and counted in the heartbeat;
 #  3. the real-time switch (CPU pin, SCHED_FIFO where allowed) reaches the control thread
-#     only: every other thread of the process (DDS, heartbeat, the service thread that
+#     and the listener that hands it the commands ("rd-input") only: every other thread of the process (DDS, heartbeat, the service thread that
 #     answers sim resets) keeps the process's CPUs and normal scheduling.
 # usage: robot_driver_clock_test.sh DRIVER RESPONDER VFCTL SOURCE_DIR
 set -u
@@ -126,7 +126,7 @@ check("rejected_commands" in counters and "safe_mode_entries" in counters and "m
       "the heartbeat carries the watchdog counters")
 sys.exit(1 if bad else 0)
 PY
-echo "== threads: realtime.cpu and realtime.fifo_priority reach the control thread only"
+echo "== threads: realtime.cpu and realtime.fifo_priority reach the control thread and its input listeners only"
 cpus=$(grep Cpus_allowed_list /proc/self/status | awk '{print $2}')
 pin=$(python3 -c "import os; print(sorted(os.sched_getaffinity(0))[0])")
 rt_ticks=20000
@@ -159,6 +159,11 @@ for tid in sorted(int(t) for t in os.listdir(f"/proc/{pid}/task")):
     if tid == pid:
         if allowed != pin: bad.append(f"the control thread is not pinned to CPU {pin} ({allowed})")
         if fifo_applied and policy != 1: bad.append(f"the control thread is not SCHED_FIFO (policy {policy})")
+    elif comm == "rd-input":
+        # The listener that hands a command or a wrench over (issue 17): one below the
+        # control thread's priority (at least 1), on its CPU.
+        if allowed != pin: bad.append(f"input listener {tid} is not pinned to CPU {pin} ({allowed})")
+        if fifo_applied and policy != 1: bad.append(f"input listener {tid} is not SCHED_FIFO (policy {policy})")
     else:
         if allowed != cpus or policy != 0:
             bad.append(f"thread {tid} '{comm}' inherited the real-time set-up: CPUs {allowed}, policy {policy}")
@@ -166,6 +171,7 @@ for r in rows: print("  tid %d %-16s policy %d cpus %s" % r)
 print(f"  SCHED_FIFO applied: {fifo_applied}; {len(rows)} threads")
 names = [r[1] for r in rows]
 if "rd-service" not in names: bad.append("no thread named rd-service (the service thread)")
+if "rd-input" not in names: bad.append("no thread named rd-input (the command listener, switched on its first command)")
 for b in bad: print("FAIL: " + b)
 sys.exit(1 if bad else 0)
 PY
@@ -174,5 +180,5 @@ cat "$tmp/threads.out"
 wait $rpid || { cat "$tmp/responder.out"; fail "responder failed"; }
 stop_driver
 [ $threads_rc = 0 ] || fail "a non-control thread runs with the control thread's real-time set-up"
-echo "ok: only the control thread is pinned (and SCHED_FIFO where allowed)"
+echo "ok: only the control thread and its input listeners are pinned (and SCHED_FIFO where allowed)"
 echo "robot_driver_clock_test: all passed"

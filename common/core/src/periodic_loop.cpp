@@ -123,4 +123,35 @@ RealtimeReport apply_realtime(const RealtimeOptions& o) {
   return r;
 }
 
+void ThreadRealtime::apply_here(const char* thread_name) {
+  const pthread_t self = pthread_self();
+  const std::size_t n = count_.load(std::memory_order_acquire);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (pthread_equal(threads_[i].load(std::memory_order_relaxed), self)) return;
+  }
+  std::lock_guard lock(mutex_);
+  const std::size_t m = count_.load(std::memory_order_relaxed);
+  for (std::size_t i = n; i < m; ++i) {
+    if (pthread_equal(threads_[i].load(std::memory_order_relaxed), self)) return;
+  }
+  if (thread_name != nullptr) pthread_setname_np(self, thread_name);
+  RealtimeReport r = apply_realtime(options_);
+  if (!have_report_) {
+    report_ = std::move(r);
+    have_report_ = true;
+  }
+  if (m < kThreads) {
+    threads_[m].store(self, std::memory_order_relaxed);
+    count_.store(m + 1, std::memory_order_release);
+  }
+}
+
+bool ThreadRealtime::take_report(RealtimeReport& out) {
+  std::lock_guard lock(mutex_);
+  if (!have_report_ || reported_) return false;
+  reported_ = true;
+  out = report_;
+  return true;
+}
+
 }  // namespace avf

@@ -1,5 +1,6 @@
 #include "avf/robot/service_params.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -120,6 +121,13 @@ std::vector<config::Issue> DriverServiceParams::check_resources() const {
 
 RealtimeOptions DriverServiceParams::realtime() const {
   return {.lock_memory = lock_memory, .fifo_priority = static_cast<int>(fifo_priority), .cpu = static_cast<int>(cpu)};
+}
+
+RealtimeOptions input_listener_realtime(const RealtimeOptions& control) {
+  RealtimeOptions o = control;
+  o.lock_memory = false;
+  o.fifo_priority = control.fifo_priority > 0 ? std::max(1, control.fifo_priority - 1) : 0;
+  return o;
 }
 
 }  // namespace avf::robot

@@ -1,6 +1,9 @@
 // A periodic loop on absolute deadlines (CLOCK_MONOTONIC, clock_nanosleep with
 // TIMER_ABSTIME), with overrun statistics, and the real-time set-up of a process.
 #pragma once
+#include <array>
+
+#include <pthread.h>
 
 #include <atomic>
 #include <cstdint>
@@ -92,5 +95,30 @@ struct RealtimeReport {
   std::vector<std::string> failed;
 };
 RealtimeReport apply_realtime(const RealtimeOptions& options);
+
+// The real-time set-up of a thread the process does not start: the middleware's listener
+// thread that runs a control law or hands a control input over. apply_here() is called
+// at the top of every callback; it applies `options` to each new calling thread, once
+// (after that: a few atomic loads, no lock, no system call). The first thread's report
+// waits for take_report(), from a thread that may log. Up to kThreads threads are
+// remembered; a further one is switched on each of its calls (the middleware uses one
+// or two threads per reader).
+class ThreadRealtime {
+ public:
+  static constexpr std::size_t kThreads = 4;
+  explicit ThreadRealtime(const RealtimeOptions& options) : options_(options) {}
+  void apply_here(const char* thread_name);
+  // true once, when the first thread's report is there.
+  bool take_report(RealtimeReport& out);
+  std::size_t threads() const { return count_.load(std::memory_order_acquire); }
+
+ private:
+  RealtimeOptions options_;
+  std::array<std::atomic<pthread_t>, kThreads> threads_{};
+  std::atomic<std::size_t> count_{0};
+  std::mutex mutex_;  // only while a new thread is switched, and in take_report()
+  RealtimeReport report_;
+  bool have_report_ = false, reported_ = false;
+};
 
 }  // namespace avf

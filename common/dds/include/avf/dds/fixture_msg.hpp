@@ -43,7 +43,6 @@ std::string outcome_text(const std::string& message, const std::vector<config::I
 // What the control thread needs of one RobotState. Trivially copyable, so it crosses
 // the listener -> control thread Mailbox.
 struct RobotStateSample {
-  std::uint64_t handoff = 0;  // counts the listener's puts: tells a new sample from a re-read
   std::uint64_t seq = 0;
   std::int64_t stamp_ns = 0;
   double tip_position[3] = {0, 0, 0};

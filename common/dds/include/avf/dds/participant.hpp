@@ -117,13 +117,17 @@ class Writer {
 
 // A typed reader: `on_sample` runs in the middleware's listener thread for every valid
 // sample, with a reference to a sample buffer owned by the reader (copy what you keep).
+// `on_batch_end`, if given, runs in the same thread once the samples that had arrived
+// are taken (after at least one valid sample): a reader that acts only on the newest
+// sample keeps it in on_sample and acts here.
 template <class T>
 class Reader : private eprosima::fastdds::dds::DataReaderListener {
  public:
   using Callback = std::function<void(const T&, const eprosima::fastdds::dds::SampleInfo&)>;
+  using BatchEnd = std::function<void()>;
 
-  Reader(Participant& p, Callback on_sample)
-      : participant_(p), on_sample_(std::move(on_sample)) {
+  Reader(Participant& p, Callback on_sample, BatchEnd on_batch_end = {})
+      : participant_(p), on_sample_(std::move(on_sample)), on_batch_end_(std::move(on_batch_end)) {
     reader_ = detail::make_reader(p, TopicOf<T>::info, new typename TopicOf<T>::pubsub(), this);
   }
   ~Reader() {
@@ -155,15 +159,19 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     eprosima::fastdds::dds::SampleInfo info;
+    bool any = false;
     while (reader->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       received_.fetch_add(1, std::memory_order_relaxed);
+      any = true;
       on_sample_(sample_, info);
     }
+    if (any && on_batch_end_) on_batch_end_();
   }
 
   Participant& participant_;
   Callback on_sample_;
+  BatchEnd on_batch_end_;
   T sample_;  // constructed once: a generated type's constructor is not free
   std::atomic<std::uint64_t> received_{0};
   std::atomic<std::size_t> matched_{0};

@@ -58,4 +58,9 @@ struct DriverServiceParams {
   std::vector<config::Issue> check_resources() const;
 };
 
+// robot-driver's input listeners (FixtureCommand, HandWrench): SCHED_FIFO one below the
+// control thread's priority (at least 1) when that is set, else normal scheduling; the
+// same CPU; no mlockall (the control thread's covers the process).
+RealtimeOptions input_listener_realtime(const RealtimeOptions& control);
+
 }  // namespace avf::robot
