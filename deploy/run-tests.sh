@@ -28,8 +28,8 @@ unit_here=OFF
 command -v fastdds > /dev/null && fastdds shm clean > /dev/null 2>&1 || true
 
 stage "ctest -j2"
-# The soak's short form (label soak) is run by hand for now: docs/reliability.md, Soak.
-(cd "$build" && ctest -j2 --output-on-failure --timeout 300 -LE soak)
+# Every test, the soak's real-time short form included (RUN_SERIAL: alone, at the end).
+(cd "$build" && ctest -j2 --output-on-failure --timeout 300)
 
 stage "cmake --install into a scratch prefix"
 prefix=$(mktemp -d)

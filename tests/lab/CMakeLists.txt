@@ -24,10 +24,11 @@ set_tests_properties(sim_lab_force_budget PROPERTIES LABELS wiring RUN_SERIAL TR
 # with the fixture), every process sampled from /proc; asserts 0 lost samples on the
 # control and stream topics, no SAFE or FAULT, no restart, RSS growth and fds after the
 # first trial, robot-driver's overrun and lateness p99 (bounds: docs/reliability.md, Soak).
-# Label `soak`: deploy/run-tests.sh leaves it out (ctest -LE soak) until its bounds are
-# shown to hold on a quiet machine; on this shared one they failed under a load of 10-30.
+# With --fifo: robot-driver and fixture-controller at SCHED_FIFO on their own CPUs, as a
+# lab's robot PC runs them (at normal priority a 2-core machine's scheduler alone
+# overruns the 1 ms period). RUN_SERIAL: it measures timing.
 add_test(NAME sim_lab_soak
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/soak.sh --minutes 2 --tasks 1 --check --build-dir ${CMAKE_BINARY_DIR})
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/soak.sh --minutes 2 --tasks 1 --check --fifo --build-dir ${CMAKE_BINARY_DIR})
 set_tests_properties(sim_lab_soak PROPERTIES LABELS soak RUN_SERIAL TRUE TIMEOUT 600
   ENVIRONMENT "AVF_DOMAIN_ID=180")
 
