@@ -56,6 +56,27 @@ TEST(EmgBridge, SimClockWaitsForTheFirstDriveAndFollowsItsStamps) {
   EXPECT_EQ(samples_until(b, 1'000'000 * kMs), 0u) << "simulated time did not move on";
 }
 
+// Issue 15: the drive's stamps are robot-driver's simulated time, which starts at 0 again
+// when the driver is restarted. The simulated stream went silent until the new clock
+// reached the old one; now it goes on from where it was.
+TEST(EmgBridge, SimClockGoesOnWhenTheDriversClockStartsAgain) {
+  EmgBridgeParams p;
+  p.clock = "sim";
+  EmgBridge b;
+  b.configure(p, {}, 0);
+  b.set_drive(ChannelVector::Constant(0.5), 60'000 * kMs);
+  b.set_drive(ChannelVector::Constant(0.5), 60'100 * kMs);
+  const auto before = samples_until(b, 0);
+  EXPECT_GE(before, 20u);
+  // The restarted driver's first stamp goes on one step (the last one seen, 100 ms) after
+  // 60 100 ms, and 100 ms of its time after that: 200 ms of stream, 40 samples.
+  b.set_drive(ChannelVector::Constant(0.5), 0);
+  b.set_drive(ChannelVector::Constant(0.5), 100 * kMs);
+  const auto after = samples_until(b, 0);
+  EXPECT_GE(after, 39u) << "the stream waited for the old time";
+  EXPECT_LE(after, 41u);
+}
+
 TEST(EmgBridge, ReplayToItsEndWithoutLoop) {
   const auto file = std::filesystem::temp_directory_path() / ("avf_bridge_" + std::to_string(::getpid()) + ".csv");
   EmgRecording rec;

@@ -3,6 +3,8 @@
 // waits of the main thread (the reset's answer, the trial stop's retries).
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include <cmath>
 #include <vector>
 
@@ -253,6 +255,37 @@ TEST(TrialRunner, FromAResetATrialDoesNotDependOnWhenItsRequestArrived) {
   }
   EXPECT_EQ(worst, 0.0);
   EXPECT_GT(largest, 0.5);  // the hand did push
+}
+
+// Issue 15 (a fault matrix cell): robot-driver restarted by the supervisor in the middle
+// of a trial sends stamps from 0 again. The runner's plan, pedal and drive periods ran on
+// the old stamps and stood still until the new clock caught up with the old one (here
+// 43 s). With the stamps continued, a trial with the restart is the trial without it.
+TEST(TrialRunner, ARestartedDriversClockDoesNotHoldTheTrialUp) {
+  auto run = [](bool restart) {
+    Rig rig(params(false), 40 * kSecond);  // the driver had run 40 s before the trial
+    rig.step(&kTask1);
+    int completed_at = -1, drives = 0;
+    double duration = 0;
+    for (int k = 0; k < 120000 && completed_at < 0; ++k) {
+      if (restart && k == 3000) rig.plant.stamp_ns = 0;  // the new driver's clock
+      const auto& due = rig.step();
+      drives += due.drive_due ? 1 : 0;
+      if (due.completed_task != 0) {
+        completed_at = k;
+        duration = due.completed_duration_s;
+      }
+    }
+    return std::make_tuple(completed_at, duration, drives, rig.runner.clock_restarts());
+  };
+  const auto [at_plain, duration_plain, drives_plain, restarts_plain] = run(false);
+  const auto [at, duration, drives, restarts] = run(true);
+  ASSERT_GT(at_plain, 3000) << "task 1 must still run at the restart";
+  EXPECT_EQ(restarts_plain, 0u);
+  EXPECT_EQ(restarts, 1u);
+  EXPECT_EQ(at, at_plain);
+  EXPECT_EQ(duration, duration_plain);
+  EXPECT_EQ(drives, drives_plain);  // the drive kept its period through the restart
 }
 
 TEST(ResetWait, FallsBackAfterTheTimeoutOrOnARefusal) {

@@ -124,7 +124,10 @@ void EmgBridge::configure(const EmgBridgeParams& p, MyoSerialSource::Logger myo_
 
 void EmgBridge::set_drive(const ChannelVector& drive, std::int64_t stamp_ns) {
   synthetic_.set_drive(drive);
-  drive_stamp_ns_ = stamp_ns;
+  // The drive's stamps are robot-driver's simulated time: continued across its restarts,
+  // so that the simulated EMG stream goes on instead of waiting for the old time.
+  drive_stamp_ns_ = drive_clock_.continue_stamp(stamp_ns);
+  stamp_ns = drive_stamp_ns_;
   if (sim_clock_ && !sim_started_) {
     // The sim clock starts at the first drive: the source's time zero is the simulation's.
     if (source_ == &synthetic_) synthetic_.start(stamp_ns);

@@ -44,7 +44,9 @@ void TrialRunner::start_task(const SurgeonInput& measured) {
 
 void TrialRunner::update(const TrialTick& in, TrialTickOutput& out) {
   out = TrialTickOutput{};
-  const SurgeonInput& s = in.state;
+  // On robot-driver's stamps, continued across its restarts (continued_clock.hpp).
+  SurgeonInput s = in.state;
+  s.stamp_ns = clock_.continue_stamp(in.state.stamp_ns);
   if (in.request != nullptr) {
     const TrialRequest& r = *in.request;
     const bool was_active = current_.active;

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <string>
 
+#include "avf/core/continued_clock.hpp"
 #include "avf/core/config.hpp"
 #include "avf/emg/emg_source.hpp"
 #include "avf/emg/myo_serial_source.hpp"
@@ -80,7 +81,8 @@ class EmgBridge {
   // clock, which may run several times faster than real time.
   std::int64_t poll_period_ns() const { return sim_clock_ ? 1'000'000 : 5'000'000; }
 
-  // A muscle drive (the synthetic source follows it); `stamp_ns` is the simulation's time.
+  // A muscle drive (the synthetic source follows it); `stamp_ns` is the simulation's time
+  // (robot-driver's, continued across its restarts: ContinuedClock).
   void set_drive(const ChannelVector& drive, std::int64_t stamp_ns);
   // A frame due at host time `now_ns` (on the sim clock: at the newest drive's stamp, none
   // before the first drive). Call until it returns false. Never blocks.
@@ -97,6 +99,7 @@ class EmgBridge {
   bool sim_clock_ = false;
   bool sim_started_ = false;
   std::int64_t drive_stamp_ns_ = 0;
+  ContinuedClock drive_clock_;
 };
 
 }  // namespace avf::emg

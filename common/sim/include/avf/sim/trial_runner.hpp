@@ -20,7 +20,9 @@
 //      muscle drive on the first tick and every drive_period_s of simulated time;
 //   5. a task done is reported once (completed_task) and the hand goes idle.
 // Everything is computed from the RobotState stamps and the seeded surgeon: in lockstep
-// a trial does not depend on when its command arrived on the wall clock.
+// a trial does not depend on when its command arrived on the wall clock. The stamps are
+// continued across a restart of robot-driver (ContinuedClock): the plan goes on rather
+// than waiting for the new driver's clock to catch up with the old one.
 //
 // Real-time: update() allocates only when a task starts (the surgeon's plan); it never
 // throws (the subjects' seed and skill were validated with the configuration).
@@ -34,6 +36,7 @@
 #include <string>
 #include <utility>
 
+#include "avf/core/continued_clock.hpp"
 #include "avf/path/tasks.hpp"
 #include "avf/sim/operator_params.hpp"
 #include "avf/sim/surgeon.hpp"
@@ -105,6 +108,8 @@ class TrialRunner {
   // The surgeon's status ("task 2: target 3/6 (mark)"); allocates.
   std::string status() const { return surgeon_.status(); }
   double trial_time_s() const { return surgeon_.trial_time_s(); }
+  // Times robot-driver's clock went back (a restarted driver) and the runner went on.
+  std::uint64_t clock_restarts() const { return clock_.restarts(); }
 
  private:
   void start_task(const SurgeonInput& measured);
@@ -125,6 +130,7 @@ class TrialRunner {
   std::int64_t next_drive_ns_ = 0;
   std::uint64_t ticks_ = 0;
   bool reported_done_ = false;
+  ContinuedClock clock_;
 };
 
 // The wall-clock fill-in of the pedal while no RobotState arrives: due once period_ns
