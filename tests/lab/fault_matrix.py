@@ -355,6 +355,8 @@ def main():
     ap.add_argument("--config", required=True, help="robot-driver's configuration of the run")
     ap.add_argument("--clock", default="lockstep")
     ap.add_argument("--wall-seconds", type=int, default=0)
+    ap.add_argument("--scheduling", default="normal scheduling, as configs/ ship",
+                    help="how the control threads ran, for the title")
     ap.add_argument("--markdown")
     ap.add_argument("--json")
     ap.add_argument("--write-doc")
@@ -373,9 +375,10 @@ def main():
             failures.append("%s: %s" % (c["cell"], b))
             failed_cells.add(c["cell"])
     stamp = datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
-    title = ("**%s clock** (%s; %d cells, %d s of wall clock for the run; missed_ticks_to_safe %d, "
+    title = ("**%s clock** (%s; %s; %d cells, %d s of wall clock for the run; missed_ticks_to_safe %d, "
              "release %.0f ms, rate limit %.3f N/tick)" % (
-                 "Lockstep" if a.clock == "lockstep" else "Real time", stamp, len(results), a.wall_seconds,
+                 "Lockstep" if a.clock == "lockstep" else "Real time", stamp, a.scheduling, len(results),
+                 a.wall_seconds,
                  cfg["missed_ticks_to_safe"], 1e3 * cfg["release_time_s"], cfg["f_ve_rate_limit"] * cfg["period_s"]))
     table = title + "\n\n" + HEADER + "\n" + "\n".join(row_md(r) for r in results)
     if failures:

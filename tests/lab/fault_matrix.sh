@@ -9,8 +9,10 @@
 # at re-engagement against D*v, samples lost against the gap rows, trial outcome), prints
 # the table, and with --write-doc puts it into docs/reliability.md.
 #
-# usage: tests/lab/fault_matrix.sh [--realtime] [--short] [--cells C1,C2,...] [--out DIR]
+# usage: tests/lab/fault_matrix.sh [--realtime] [--fifo] [--short] [--cells C1,C2,...] [--out DIR]
 #          [--build-dir DIR] [--domain N] [--write-doc] [--check]
+#   --fifo: robot-driver's and fixture-controller's control threads SCHED_FIFO pinned to
+#           CPUs 1 and 0 (their realtime.* keys in the run's copy), as tests/lab/soak.sh
 #   cells: kill:<process>, stop:<process>, drop:<input> (fixture_command, hand_wrench, pedal);
 #   --short: kill:fixture-controller, drop:fixture_command, stop:sim-operator, kill:experiment-logger
 #   --check: exit 1 unless each cell meets the bounds fault_matrix.py --check states
@@ -24,6 +26,7 @@ out=""
 cells=""
 write_doc=0
 check=0
+fifo=0
 domain=${AVF_DOMAIN_ID:-170}
 procs="robot-driver fixture-controller path-server myo-bridge intent-estimator experiment-logger sim-operator"
 inputs="fixture_command hand_wrench pedal"
@@ -37,7 +40,8 @@ while [ $# -gt 0 ]; do
     --domain) domain=$2; shift 2 ;;
     --write-doc) write_doc=1; shift ;;
     --check) check=1; shift ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    --fifo) fifo=1; shift ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) echo "fault_matrix: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -108,10 +112,20 @@ c = json.load(open(sys.argv[1]))
 c["robot_driver"].setdefault("sim", {})["fault_injection"] = True
 json.dump(c, open(sys.argv[1], "w"), indent=1)
 PY
+if [ $fifo = 1 ]; then
+  python3 - "$out/configs" "$driver_cfg" <<'PY' || die "cannot set the real-time keys in the copy"
+import json, sys
+for f, section, prio, cpu in ((sys.argv[2], "robot_driver", 80, 1), ("fixture-controller.json", "fixture", 70, 0)):
+    p = f"{sys.argv[1]}/{f}"
+    c = json.load(open(p))
+    c.setdefault(section, {})["realtime"] = {"lock_memory": False, "fifo_priority": prio, "cpu": cpu}
+    json.dump(c, open(p, "w"), indent=1)
+PY
+fi
 export AVF_DOMAIN_ID=$domain
 export FASTDDS_DEFAULT_PROFILES_FILE=$out/configs/qos/avf_qos.xml
 command -v fastdds > /dev/null && fastdds shm clean > /dev/null 2>&1
-echo "== fault matrix, $clock clock, DDS domain $domain, output $out"
+echo "== fault matrix, $clock clock$([ $fifo = 1 ] && echo ", SCHED_FIFO"), DDS domain $domain, output $out"
 "$bin/avf-supervisor" --launch "$out/configs/launch/$launch" --bin-dir "$bin" \
   --config-dir "$out/configs" --log-dir "$out/logs" --status-file "$out/status.json" \
   2> "$out/supervisor.log" &
@@ -196,6 +210,7 @@ wall=$(( $(date +%s) - started ))
 echo "== $n cells in $wall s"
 args=("$cells_file" --db-dir "$out/var/sessions" --logs "$out/logs" --config "$out/configs/$driver_cfg"
       --clock "$clock" --wall-seconds "$wall" --markdown "$out/matrix.md")
+[ $fifo = 1 ] && args+=(--scheduling "robot-driver and fixture-controller SCHED_FIFO on CPUs 1 and 0")
 [ $write_doc = 1 ] && args+=(--write-doc "$root/docs/reliability.md")
 [ $check = 1 ] && args+=(--check)
 python3 "$root/tests/lab/fault_matrix.py" "${args[@]}"
