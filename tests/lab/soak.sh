@@ -9,7 +9,8 @@
 # tests/lab/soak_report.py then prints per process the loop's late ticks and overruns
 # (the heartbeats the logger recorded), RSS and fds at start, after warm-up (the first
 # trial, or --warm-trials) and at the end, the database size, the lost samples (summaries and gaps table), SAFE/FAULT
-# ticks and the diagnostics; --check asserts the bounds of docs/reliability.md "## Soak",
+# ticks and the diagnostics, each SAFE entry against the machine's own stalls (one
+# tests/lab/stall_probe.py per CPU, SCHED_FIFO 90); --check asserts the bounds of docs/reliability.md "## Soak",
 # --write-doc writes the table into that section.
 #
 # usage: tests/lab/soak.sh [--minutes M] [--build-dir DIR] [--out DIR] [--domain N]
@@ -77,8 +78,11 @@ export FASTDDS_DEFAULT_PROFILES_FILE=$out/configs/qos/avf_qos.xml
 all="robot-driver,fixture-controller,path-server,myo-bridge,intent-estimator,experiment-logger,sim-operator"
 vf() { "$bin/vfctl" "$@"; }
 sup="" sampler=""
+probes=""
 stop_lab() {
   [ -n "$sampler" ] && { kill "$sampler" 2> /dev/null; wait "$sampler" 2> /dev/null; sampler=""; }
+  for p in $probes; do kill -TERM "$p" 2> /dev/null; wait "$p" 2> /dev/null; done
+  probes=""
   if [ -n "$sup" ]; then
     kill -TERM "$sup" 2> /dev/null
     for _ in $(seq 1 100); do kill -0 "$sup" 2> /dev/null || break; sleep 0.1; done
@@ -159,6 +163,14 @@ for p in d["processes"]:
 mark() { echo "$(date +%s.%N),mark,0,0,0,0,0,0,0,0,$1" >> "$samples"; sample_once; }
 ( trap 'exit 0' TERM; while :; do sleep "$sample_s"; sample_once; done ) &
 sampler=$!
+# The machine's own stalls, one probe per CPU above the lab's priorities (stall_probe.py):
+# a SAFE entry inside a stall of the machine is the watchdog doing its work.
+stall_files=()
+for cpu in $(python3 -c 'import os; print(" ".join(str(c) for c in sorted(os.sched_getaffinity(0))))'); do
+  python3 "$src/tests/lab/stall_probe.py" --cpu "$cpu" --out "$out/stalls-cpu$cpu.txt" &
+  probes="$probes $!"
+  stall_files+=("$out/stalls-cpu$cpu.txt")
+done
 mark start
 
 started=$(date +%s)
@@ -221,6 +233,7 @@ db=$out/var/sessions/$session.sqlite
 args=(--db "$db" --samples "$samples" --status "$out/status-final.json" --minutes "$minutes"
       --trials "$trials" --aborted "$aborted" --domain "$domain" --warm-trials "$warm_trials")
 [ $fifo = 1 ] && args+=(--fifo)
+[ ${#stall_files[@]} -gt 0 ] && args+=(--stalls "${stall_files[@]}")
 [ -n "$left" ] && args+=(--left "$left")
 [ $check = 1 ] && args+=(--check)
 [ $write_doc = 1 ] && args+=(--write-doc "$src/docs/reliability.md")

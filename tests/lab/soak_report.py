@@ -112,6 +112,7 @@ def main():
     ap.add_argument("--left", default="")
     ap.add_argument("--warm-trials", type=int, default=1)
     ap.add_argument("--fifo", action="store_true")
+    ap.add_argument("--stalls", nargs="*", default=[], help="stall_probe.py outputs, one per CPU")
     ap.add_argument("--check", action="store_true")
     ap.add_argument("--write-doc")
     a = ap.parse_args()
@@ -308,9 +309,30 @@ def main():
     out.append(f"SAFE ticks {safe}, FAULT ticks {fault} (robot_state); safe_mode_entries "
                f"{driver_counts.get('safe_mode_entries', 0)}, fault_entries {driver_counts.get('fault_entries', 0)}. "
                "Warnings and errors: " + (", ".join(f"{s} {'WARN' if l == 1 else 'ERROR'} {c} x{n}" for s, l, c, n in diags) or "none") + ".")
-    check(safe == 0 and fault == 0, f"robot_state: {safe} SAFE and {fault} FAULT ticks")
-    check(driver_counts.get("safe_mode_entries", 0) == 0 and driver_counts.get("fault_entries", 0) == 0,
-          f"robot-driver: {driver_counts.get('safe_mode_entries')} SAFE and {driver_counts.get('fault_entries')} FAULT entries")
+    # Each SAFE entry against the machine's stalls: the watchdog acts after
+    # MISSED_TICKS_TO_SAFE ticks without a command, so a stall of a CPU that long (less
+    # the half period a tick waits) stops fixture-controller or the chain to it, and
+    # SAFE is what the design promises then. Such an entry is listed, not a failure; one
+    # no stall explains is.
+    stalls, probes = read_stalls(a.stalls)
+    entries = safe_entries(con) if "robot_state" in tables else []
+    unexplained, explained = [], []
+    for recv_ns, seq in entries:
+        why = stall_near(stalls, recv_ns)
+        (explained if why else unexplained).append((recv_ns, seq, why))
+    if probes:
+        out.append("Stalls of the machine (stall_probe.py, " + "; ".join(probes) + "): " +
+                   (", ".join(f"CPU {c} {n} of {STALL_MIN_MS:.0f} ms or more (longest {m:.0f} ms)"
+                              for c, n, m in stall_summary(stalls)) or f"none of {STALL_MIN_MS:.0f} ms or more") + ".")
+    for recv_ns, seq, why in explained + unexplained:
+        out.append(f"SAFE entry at tick {seq} ({clock_text(recv_ns)}): " +
+                   (f"inside a stall of the machine, CPU {why[0]} {why[1]:.0f} ms" if why else "no stall of the machine explains it"))
+    check(fault == 0, f"robot_state: {fault} FAULT ticks")
+    check(driver_counts.get("fault_entries", 0) == 0, f"robot-driver: {driver_counts.get('fault_entries')} FAULT entries")
+    check(not unexplained, f"robot-driver: {len(unexplained)} SAFE entries that no stall of the machine explains "
+                           f"({safe} SAFE ticks, {len(explained)} entries inside stalls)")
+    check(driver_counts.get("safe_mode_entries", 0) == len(entries),
+          f"robot-driver counted {driver_counts.get('safe_mode_entries')} SAFE entries, robot_state shows {len(entries)}")
 
     table = "\n".join(out)
     print(table)
@@ -323,6 +345,68 @@ def main():
         print("soak: every bound held" if not bad else f"soak: {len(bad)} bounds broken")
         return 1 if bad else 0
     return 0
+
+
+# A stall of a CPU at least this long can, alone, starve fixture-controller's answers
+# for MISSED_TICKS_TO_SAFE ticks (each tick waits half a period for its command).
+STALL_MIN_MS = (MISSED_TICKS_TO_SAFE - 5) * PERIOD_US / 1e3
+
+
+def read_stalls(files):
+    """[(cpu, start_ns, end_ns, late_ms)] and one "how it ran" text per probe."""
+    stalls, probes = [], []
+    for f in files:
+        try:
+            lines = open(f).read().splitlines()
+        except OSError:
+            continue
+        cpu = "?"
+        for line in lines:
+            if line.startswith("#"):
+                probes.append(line.lstrip("# "))
+                cpu = line.split()[2].rstrip(",")
+                continue
+            end_ns, late_ms = line.split()
+            stalls.append((cpu, int(end_ns) - int(float(late_ms) * 1e6), int(end_ns), float(late_ms)))
+    return stalls, probes
+
+
+def safe_entries(con):
+    """[(recv_ns, seq)] of each robot_state row that enters SAFE (the row before, by seq of
+    the same writer, was not SAFE)."""
+    rows = con.execute("SELECT writer, seq, mode, recv_ns FROM robot_state ORDER BY writer, seq").fetchall()
+    out, prev = [], None
+    for w, seq, mode, recv in rows:
+        if mode == 2 and (prev is None or prev[0] != w or prev[2] != 2):
+            out.append((recv, seq))
+        prev = (w, seq, mode)
+    return out
+
+
+def stall_near(stalls, recv_ns):
+    """(cpu, ms) of a stall of STALL_MIN_MS or more that overlaps the 200 ms before the
+    logger received the SAFE state (or ends within 50 ms after: the logger may have been
+    on the stalled CPU), else None."""
+    best = None
+    for cpu, start, end, late in stalls:
+        if late >= STALL_MIN_MS and start <= recv_ns + 50_000_000 and end >= recv_ns - 200_000_000:
+            if best is None or late > best[1]:
+                best = (cpu, late)
+    return best
+
+
+def stall_summary(stalls):
+    by = {}
+    for cpu, _, _, late in stalls:
+        if late >= STALL_MIN_MS:
+            n, m = by.get(cpu, (0, 0.0))
+            by[cpu] = (n + 1, max(m, late))
+    return [(c, n, m) for c, (n, m) in sorted(by.items())]
+
+
+def clock_text(ns):
+    import datetime
+    return datetime.datetime.utcfromtimestamp(ns / 1e9).strftime("%H:%M:%S.%f")[:-3] + " UTC"
 
 
 def write_doc(path, table, minutes):
