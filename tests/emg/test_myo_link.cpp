@@ -3,6 +3,7 @@
 // reconnection that re-applies the configuration.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <deque>
 #include <set>
 #include <vector>
@@ -268,6 +269,7 @@ struct BurstCase {
   std::int64_t stall_ms;
   std::size_t per_read;
   std::set<std::uint64_t> lost;
+  std::int64_t read_gap_ms = 1;  // between the reads of the backlog (a sender paused again)
 };
 
 void PrintTo(const BurstCase& c, std::ostream* os) { *os << c.name; }
@@ -307,14 +309,16 @@ TEST_P(CatchUpBurst, OnlyWhatNeverArrivedIsLost) {
   };
   constexpr std::uint64_t kStallAt = 100, kPackets = 300;
   const std::int64_t resume = due(kStallAt) + bc.stall_ms * kMs;
+  std::uint64_t burst_end = kStallAt;  // the first packet after the catch-up
   std::uint64_t k = 0;
   while (k < kPackets) {
     if (k == kStallAt) {
-      // The backlog: everything due up to the resume, in reads of per_read packets.
+      // The backlog: everything due by the time of each read, per_read packets a read,
+      // read_gap_ms apart, until the sender has caught up.
       std::int64_t t = resume;
-      while (k < kPackets && due(k) <= resume) {
+      while (k < kPackets && due(k) <= t) {
         Bytes read;
-        for (std::size_t n = 0; n < bc.per_read && k < kPackets && due(k) <= resume; ++k) {
+        for (std::size_t n = 0; n < bc.per_read && k < kPackets && due(k) <= t; ++k) {
           if (bc.lost.count(k)) continue;
           const Bytes b = packet_bytes(k);
           read.insert(read.end(), b.begin(), b.end());
@@ -323,14 +327,16 @@ TEST_P(CatchUpBurst, OnlyWhatNeverArrivedIsLost) {
         s.now = t;
         if (!read.empty()) s.link.feed(read, s.now);
         drain();
-        t += kMs;
+        t += bc.read_gap_ms * kMs;
       }
+      burst_end = k;
+      s.now = std::max(s.now, t - bc.read_gap_ms * kMs);
       continue;
     }
     // Half-way to the next packet the link is polled, as myo-bridge does.
-    s.now = due(k) - 5 * kMs;
+    s.now = std::max(s.now, due(k) - 5 * kMs);
     drain();
-    s.now = due(k);
+    s.now = std::max(s.now, due(k));
     if (!bc.lost.count(k)) s.link.feed(packet_bytes(k), s.now);
     drain();
     ++k;
@@ -342,10 +348,10 @@ TEST_P(CatchUpBurst, OnlyWhatNeverArrivedIsLost) {
   EXPECT_EQ(s.link.status().samples_lost, 2 * bc.lost.size()) << bc.name;
   std::size_t i = 0;
   std::uint64_t lost_in_burst = 0;
-  for (auto pk : bc.lost) lost_in_burst += bc.stall_ms > 0 && pk >= kStallAt && due(pk) <= resume ? 2 : 0;
+  for (auto pk : bc.lost) lost_in_burst += bc.stall_ms > 0 && pk >= kStallAt && pk < burst_end ? 2 : 0;
   for (std::uint64_t pk = 0; pk < kPackets; ++pk) {
     if (bc.lost.count(pk)) continue;
-    const bool in_burst = bc.stall_ms > 0 && pk >= kStallAt && due(pk) <= resume;
+    const bool in_burst = bc.stall_ms > 0 && pk >= kStallAt && pk < burst_end;
     if (in_burst) {
       ASSERT_GE(got[i].sample_index, 2 * pk) << bc.name << ": packet " << pk;
       ASSERT_LE(got[i].sample_index, 2 * pk + lost_in_burst) << bc.name << ": packet " << pk;
@@ -376,7 +382,12 @@ INSTANTIATE_TEST_SUITE_P(
         BurstCase{"a rotation and one more lost in the stall", 150, 4, {104, 105, 106, 107, 108}},
         BurstCase{"a whole rotation lost at the stall's end", 150, 4, {112, 113, 114, 115}},
         BurstCase{"a whole rotation lost at pace, no stall", 0, 1, {200, 201, 202, 203}},
-        BurstCase{"two rotations lost at pace, and a stall", 150, 3, {40, 41, 42, 43, 44, 45, 46, 47}}),
+        BurstCase{"two rotations lost at pace, and a stall", 150, 3, {40, 41, 42, 43, 44, 45, 46, 47}},
+        // The CI failure of the first version of this rule: the sender paused again in the
+        // middle of its backlog (on a loaded machine), longer than the 5 ms it allowed.
+        BurstCase{"150 ms stall, reads of 3 with 8 ms pauses", 150, 3, {}, 8},
+        BurstCase{"300 ms stall, reads of 2 with 9 ms pauses", 300, 2, {}, 9},
+        BurstCase{"300 ms stall, reads of 3 with 7 ms pauses, a rotation lost", 300, 3, {130, 131, 132, 133}, 7}),
     [](const ::testing::TestParamInfo<BurstCase>& param) { return "case" + std::to_string(param.index); });
 
 // Issue 15: garbage on the port (a wrong device, a wrong baud rate) went uncounted and

@@ -12,6 +12,8 @@ namespace {
 
 constexpr std::int64_t kPeriod = kMyoSamplePeriodNs;  // 5 ms between samples
 constexpr std::int64_t kPacketPeriod = 2 * kPeriod;   // 10 ms between notifications
+// How long a late packet and those after it are held before their lateness counts as loss.
+constexpr std::int64_t kHoldWindow = EmgNotificationDecoder::kHoldWindowMs * 1'000'000;
 
 bool uuid_matches(std::span<const std::uint8_t> u) {
   return u.size() == 16 && std::equal(kUuidTail.begin(), kUuidTail.end(), u.begin()) &&
@@ -101,11 +103,10 @@ bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::u
   const int skipped = (ch - expected + 4) % 4;  // packets skipped in the rotation
   last_char_ = ch;
   if (held_count_ > 0) {
-    const Held& last = held_[held_count_ - 1];
-    if (now_ns - last.now_ns >= kPacketPeriod / 2) {
-      release(last.arrival_known && last.late_packets >= 4 ? last.late_packets / 4 : 0);
+    if (now_ns - held_[0].now_ns >= kHoldWindow) {
+      release(min_late_ >= 4 ? min_late_ / 4 : 0);
     } else if (held_count_ == kMaxHeld) {
-      release(0);  // still in the burst: its lateness so far is queueing, no evidence of loss
+      release(0);  // still catching up: its lateness so far is queueing, no evidence of loss
     }
   }
   // Lateness against the index this packet has if nothing beyond the rotation was lost
@@ -122,6 +123,9 @@ bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::u
     h.late_packets = late_packets;
     h.arrival_known = arrival_known;
     held_samples_ += static_cast<std::uint64_t>(2 * skipped + 2);
+    if (arrival_known) min_late_ = held_count_ == 1 ? late_packets : std::min(min_late_, late_packets);
+    // In step again without a lost rotation: the lateness was a backlog draining.
+    if (arrival_known && late_packets < 4) release(0);
     return true;
   }
   if (skipped > 0) {
@@ -134,10 +138,7 @@ bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::u
 
 void EmgNotificationDecoder::tick(std::int64_t now_ns) noexcept {
   if (held_count_ == 0) return;
-  const Held& last = held_[held_count_ - 1];
-  if (now_ns - last.now_ns >= kPacketPeriod / 2) {
-    release(last.arrival_known && last.late_packets >= 4 ? last.late_packets / 4 : 0);
-  }
+  if (now_ns - held_[0].now_ns >= kHoldWindow) release(min_late_ >= 4 ? min_late_ / 4 : 0);
 }
 
 void EmgNotificationDecoder::release(std::int64_t rotations) noexcept {

@@ -72,14 +72,19 @@ std::string format_mac(const bgapi::Address& wire);
 //   a packet later than predicted by 4 or more packet periods (rounded: 35 ms or more)
 //   beyond what the rotation explains adds whole rotations.
 //   A late packet may also be the head of a catch-up burst: a sender that stalled sends
-//   its backlog at once, and a read can end inside it. So a late packet is held, and
-//   every packet that follows it within half a packet period joins it (the burst goes
-//   on); the lateness of the last one, the packet after which the stream keeps its pace,
-//   decides. The whole rotations it shows are lost before the first held packet, and the
-//   held packets are released in order, at the next packet or once half a packet period
-//   has passed (tick()). At most kMaxHeld packets (0.64 s of stream) are held: a longer
-//   burst releases them with no lost rotation (inside a burst, lateness is queueing) and
-//   goes on with the rest. A stream in step is never held.
+//   its backlog at once, and a read can end inside it (or the sender pauses again in the
+//   middle of it, on a loaded machine). So a late packet is held, with every packet
+//   after it, until one of them, its arrival known, is in step again (less than 4 packet
+//   periods late against the index it has if nothing was lost): the lateness was a
+//   backlog draining, and the held packets are released with no lost rotation. If none
+//   is in step within kHoldWindowMs of the first, the rotations are lost for real: the
+//   smallest lateness of the held packets gives them, they are placed before the first
+//   held packet (arrival times cannot say where inside a stall they went; a held
+//   packet's index may be ahead of its true one by at most what was lost, never behind),
+//   and the packets are released in order. At most kMaxHeld packets are held: a longer
+//   catch-up releases them with no lost rotation and goes on with the rest. A stream in
+//   step is never held; a real loss of a whole rotation delays the frames after it by
+//   kHoldWindowMs.
 //   Times: sample k is at origin + k * 5 ms. The origin is set from the first packet
 //   (its second sample at its arrival) and follows the host clock slowly: an early
 //   arrival pulls it earlier by at most 1 ms per packet, lateness pushes it later by
@@ -87,6 +92,7 @@ std::string format_mac(const bgapi::Address& wire);
 class EmgNotificationDecoder {
  public:
   static constexpr std::size_t kMaxHeld = 64;
+  static constexpr std::int64_t kHoldWindowMs = 300;
 
   // Forgets the stream: the next packet starts a new origin. Indexes continue; after a
   // reconnect the samples missed while disconnected are estimated from the clock. Held
@@ -132,6 +138,7 @@ class EmgNotificationDecoder {
   std::array<Held, kMaxHeld> held_{};
   std::size_t held_count_ = 0;
   std::uint64_t held_samples_ = 0;  // samples of the held packets and their rotation skips
+  std::int64_t min_late_ = 0;       // smallest lateness of the held packets with a known arrival
   // Decoded frames until pop(): room for three whole releases of held packets (1.9 s of
   // stream); a fuller queue drops its oldest, counted.
   struct Ready {
