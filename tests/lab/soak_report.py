@@ -10,6 +10,7 @@ Standard library only.
 """
 import argparse
 import csv
+import datetime
 import json
 import math
 import os
@@ -405,7 +406,6 @@ def stall_summary(stalls):
 
 
 def clock_text(ns):
-    import datetime
     return datetime.datetime.utcfromtimestamp(ns / 1e9).strftime("%H:%M:%S.%f")[:-3] + " UTC"
 
 

@@ -104,7 +104,7 @@ bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::u
   last_char_ = ch;
   if (held_count_ > 0) {
     if (now_ns - held_[0].now_ns >= kHoldWindow) {
-      release(min_late_ >= 4 ? min_late_ / 4 : 0);
+      release_after_window();
     } else if (held_count_ == kMaxHeld) {
       release(0);  // still catching up: its lateness so far is queueing, no evidence of loss
     }
@@ -120,7 +120,6 @@ bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::u
     std::copy(value.begin(), value.end(), h.value.begin());
     h.now_ns = now_ns;
     h.skipped = skipped;
-    h.late_packets = late_packets;
     h.arrival_known = arrival_known;
     held_samples_ += static_cast<std::uint64_t>(2 * skipped + 2);
     if (arrival_known) min_late_ = held_count_ == 1 ? late_packets : std::min(min_late_, late_packets);
@@ -137,8 +136,12 @@ bool EmgNotificationDecoder::decode(std::uint16_t handle, std::span<const std::u
 }
 
 void EmgNotificationDecoder::tick(std::int64_t now_ns) noexcept {
-  if (held_count_ == 0) return;
-  if (now_ns - held_[0].now_ns >= kHoldWindow) release(min_late_ >= 4 ? min_late_ / 4 : 0);
+  if (held_count_ > 0 && now_ns - held_[0].now_ns >= kHoldWindow) release_after_window();
+}
+
+void EmgNotificationDecoder::release_after_window() noexcept {
+  // No held packet came back in step: the smallest lateness is rotations really lost.
+  release(min_late_ >= 4 ? min_late_ / 4 : 0);
 }
 
 void EmgNotificationDecoder::release(std::int64_t rotations) noexcept {

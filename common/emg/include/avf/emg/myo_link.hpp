@@ -105,10 +105,9 @@ class EmgNotificationDecoder {
   // completes come out of pop(), in stream order.
   bool decode(std::uint16_t handle, std::span<const std::uint8_t> value, std::int64_t now_ns,
               bool arrival_known = true) noexcept;
-  // Releases held packets once half a packet period has passed without another.
+  // Releases held packets once kHoldWindowMs has passed since the first of them.
   void tick(std::int64_t now_ns) noexcept;
   bool pop(EmgFrame& out) noexcept;
-  std::size_t held() const { return held_count_; }
   std::uint64_t packets() const { return packets_; }
   std::uint64_t lost_packets() const { return lost_packets_; }
   // Samples lost: 2 per lost packet, and after a reconnection the clock's estimate
@@ -123,10 +122,10 @@ class EmgNotificationDecoder {
     std::array<std::uint8_t, 2 * kChannels> value{};
     std::int64_t now_ns = 0;
     int skipped = 0;                // packets lost in the rotation just before it
-    std::int64_t late_packets = 0;  // beyond the rotation, against the tentative index
     bool arrival_known = false;
   };
   void release(std::int64_t rotations) noexcept;
+  void release_after_window() noexcept;
   // One frame of `value` at next_index_ (the caller has added the lost samples before it).
   void emit(std::span<const std::uint8_t> value, std::int64_t now_ns, std::uint32_t lost_samples, bool gap,
             bool follow_clock) noexcept;
