@@ -21,7 +21,8 @@ services="robot-driver fixture-controller path-server myo-bridge intent-estimato
   echo
   echo "Overrides: \`--domain N\` and then the environment variable \`AVF_DOMAIN_ID\` replace"
   echo "\`dds.domain_id\`; with \`dds.profiles_file\` empty, \`FASTDDS_DEFAULT_PROFILES_FILE\`"
-  echo "names the QoS profiles."
+  echo "names the QoS profiles; \`AVF_SECURITY_DIR\` switches \`dds.security\` on with that directory"
+  echo "(it can switch security on, never off; docs/security.md)."
   for s in $services; do
     echo
     echo "## $s"

@@ -10,6 +10,9 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   # math, robot model, logging, configuration
   libeigen3-dev liborocos-kdl-dev liburdfdom-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
+  # DDS Security: openssl makes the lab's certificates (deploy/security/make-lab-pki.sh),
+  # libcrypto checks a certificate's dates and CA before a secured participant starts
+  openssl libssl-dev
   # vfctl's command line (CLI11, header-only)
   libcli11-dev
   # systemd notification (watchdog) and unit verification

@@ -23,6 +23,7 @@ dds::Participant& Console::participant() {
     o.domain_id = domain_id_;
     o.name = "vfctl";
     o.profiles_file = profiles_file_;
+    o.security = security_;
     participant_ = std::make_unique<dds::Participant>(o);
   }
   return *participant_;

@@ -25,8 +25,8 @@ inline constexpr int kExitMissing = 3;  // status --expect: a process is missing
 // The global part of the command line, and the DDS participant of the online commands.
 class Console {
  public:
-  Console(int domain_id, std::filesystem::path profiles_file)
-      : domain_id_(domain_id), profiles_file_(std::move(profiles_file)) {}
+  Console(int domain_id, std::filesystem::path profiles_file, dds::SecurityOptions security = {})
+      : domain_id_(domain_id), profiles_file_(std::move(profiles_file)), security_(std::move(security)) {}
 
   int domain_id() const { return domain_id_; }
   // Joins the domain on first use (offline commands never do). Throws dds::DdsError.
@@ -35,6 +35,7 @@ class Console {
  private:
   int domain_id_;
   std::filesystem::path profiles_file_;
+  dds::SecurityOptions security_;
   std::unique_ptr<dds::Participant> participant_;
 };
 

@@ -4,7 +4,8 @@
 // (status, echo_pub, path, emg, fixture, session, export; offline.cpp runs the offline
 // ones), this file only builds the app, reads the global options and runs the command.
 //
-//   vfctl [--domain N] [--profiles FILE] COMMAND ...      (vfctl --help lists them)
+//   vfctl [--domain N] [--profiles FILE] [--security-dir DIR [--identity NAME]] COMMAND ...
+//                                                         (vfctl --help lists them)
 //
 // Exit codes: 0 done, 1 the command failed, 2 bad command line, 3 status --expect unmet.
 #include <CLI/CLI.hpp>
@@ -97,6 +98,13 @@ int main(int argc, char** argv) {
           },
           "0..232"));
   app.add_option("--profiles", profiles_text, "Fast DDS QoS profiles (XML)")->type_name("FILE");
+  std::string security_dir_text;
+  std::string identity = "operator";
+  app.add_option("--security-dir", security_dir_text,
+                 "join with DDS Security from this lab security directory (docs/security.md)")
+      ->type_name("DIR");
+  app.add_option("--identity", identity, "the identity in the security directory (default: operator)")
+      ->type_name("NAME");
 
   Command chosen;
   add_status(app, chosen);
@@ -109,7 +117,8 @@ int main(int argc, char** argv) {
   // Set after the groups, or every subcommand's help would repeat it.
   app.footer(
       "The domain is --domain, else AVF_DOMAIN_ID, else 0. The QoS profiles are --profiles, else\n"
-      "FASTDDS_DEFAULT_PROFILES_FILE, else the installed configs/qos/avf_qos.xml.\n"
+      "FASTDDS_DEFAULT_PROFILES_FILE, else the installed configs/qos/avf_qos.xml. DDS Security is on\n"
+      "with --security-dir, else AVF_SECURITY_DIR, as --identity (default: operator).\n"
       "Exit codes: 0 done, 1 the command failed, 2 bad command line, 3 status --expect unmet.\n"
       "vfctl COMMAND --help describes a command's options.");
 
@@ -140,7 +149,13 @@ int main(int argc, char** argv) {
     std::cerr << app.help();
     return kExitUsage;
   }
-  Console console(domain, profiles_text.empty() ? default_profiles() : std::filesystem::path(profiles_text));
+  avf::dds::SecurityOptions security;
+  if (security_dir_text.empty()) {
+    if (const char* env = std::getenv("AVF_SECURITY_DIR"); env && *env) security_dir_text = env;
+  }
+  if (!security_dir_text.empty()) security = {.enabled = true, .dir = security_dir_text, .identity = identity};
+  Console console(domain, profiles_text.empty() ? default_profiles() : std::filesystem::path(profiles_text),
+                  std::move(security));
   try {
     return chosen(console);
   } catch (const std::exception& e) {

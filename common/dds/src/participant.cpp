@@ -1,6 +1,7 @@
 #include "avf/dds/participant.hpp"
 
 #include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastrtps/attributes/PublisherAttributes.h>
@@ -11,8 +12,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <set>
+#include <sstream>
 #include <string_view>
 
+#include "avf/dds/security.hpp"
 #include "avf/dds/topics.hpp"
 
 namespace avf::dds {
@@ -78,6 +81,41 @@ class LoaderErrors final : public fdds::LogConsumer {
 
 std::mutex g_profiles_mutex;
 bool g_profiles_loaded = false;
+
+// Fast DDS's errors while one entity is created, for the exception that says why it was
+// not (a refused certificate, a topic the permissions do not grant): the middleware
+// returns only nullptr and says the reason in its log. What other threads log meanwhile
+// still reaches stderr as it would have.
+class CreationErrors final : public fdds::LogConsumer {
+ public:
+  explicit CreationErrors(std::shared_ptr<std::vector<std::string>> into) : into_(std::move(into)) {}
+  void Consume(const fdds::Log::Entry& e) override {
+    if (e.kind == fdds::Log::Kind::Error && into_->size() < 8) into_->push_back(printable(e.message, 200));
+    stderr_.Consume(e);
+  }
+
+ private:
+  std::shared_ptr<std::vector<std::string>> into_;
+  fdds::StdoutErrConsumer stderr_;
+};
+
+std::mutex g_capture_mutex;
+
+// Runs `create` with Fast DDS's errors collected; returns its result and, through `why`,
+// the first few errors ("" if none).
+template <class F>
+auto with_errors_captured(F&& create, std::string& why) {
+  std::lock_guard lock(g_capture_mutex);
+  auto errors = std::make_shared<std::vector<std::string>>();
+  fdds::Log::ClearConsumers();
+  fdds::Log::RegisterConsumer(std::make_unique<CreationErrors>(errors));
+  auto result = create();
+  fdds::Log::Flush();
+  fdds::Log::Reset();
+  why.clear();
+  for (std::size_t i = 0; i < errors->size() && i < 3; ++i) why += (i ? "; " : "") + (*errors)[i];
+  return result;
+}
 
 // Loads `path` into Fast DDS (under g_profiles_mutex). Returns "" or why not, with the line
 // for malformed XML and Fast DDS's own words for what it refuses in well-formed XML.
@@ -181,16 +219,70 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
                    "' not found in the QoS profiles");
   }
   qos.name(o.name);
-  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(o.domain_id), qos);
-  if (participant_ == nullptr) {
-    throw DdsError("cannot create a DDS participant on domain " + std::to_string(o.domain_id));
+  if (o.security.enabled) {
+    const std::vector<std::string> problems = check_security(o.security);
+    if (!problems.empty()) {
+      std::string text = "DDS Security is on (identity '" + o.security.identity + "') but";
+      for (std::size_t i = 0; i < problems.size(); ++i) text += (i ? "; " : " ") + problems[i];
+      throw DdsError(text);
+    }
+    for (auto& [name, value] : security_properties(o.security)) qos.properties().properties().emplace_back(name, value);
   }
+  on_peer_authentication_ = o.on_peer_authentication;
+  std::string why;
+  participant_ = with_errors_captured(
+      [&] {
+        return factory->create_participant(static_cast<fdds::DomainId_t>(o.domain_id), qos, this,
+                                           fdds::StatusMask::none());
+      },
+      why);
+  if (participant_ == nullptr) {
+    std::string text = "cannot create a DDS participant on domain " + std::to_string(o.domain_id);
+    if (o.security.enabled) text += " with DDS Security as '" + o.security.identity + "' from " + o.security.dir.string();
+    throw DdsError(text + (why.empty() ? "" : ": " + why));
+  }
+  secure_ = o.security.enabled;
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
     factory->delete_participant(participant_);
     throw DdsError("cannot create a DDS publisher/subscriber");
   }
+}
+
+namespace {
+std::string guid_prefix_text(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
+  std::ostringstream out;
+  out << prefix;
+  return out.str();
+}
+}  // namespace
+
+void Participant::on_participant_discovery(fdds::DomainParticipant*,
+                                           eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+  const std::string key = guid_prefix_text(info.info.m_guid.guidPrefix);
+  std::lock_guard lock(peers_mutex_);
+  if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
+    if (peer_names_.size() < 1024) peer_names_[key] = printable(info.info.m_participantName.to_string(), 64);
+  } else {
+    peer_names_.erase(key);
+  }
+}
+
+void Participant::onParticipantAuthentication(fdds::DomainParticipant*,
+                                              eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) {
+  const bool ok = info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT;
+  (ok ? peers_authenticated_ : peers_refused_).fetch_add(1, std::memory_order_relaxed);
+  if (!on_peer_authentication_) return;
+  const std::string key = guid_prefix_text(info.guid.guidPrefix);
+  std::string who;
+  {
+    std::lock_guard lock(peers_mutex_);
+    auto it = peer_names_.find(key);
+    who = it != peer_names_.end() && !it->second.empty() ? "'" + it->second + "' (" + key + ")" : key;
+  }
+  on_peer_authentication_(ok, who);
 }
 
 Participant::~Participant() {
@@ -233,10 +325,14 @@ namespace detail {
 fdds::DataWriter* make_writer(Participant& p, const topics::TopicInfo& info,
                               fdds::TopicDataType* type) {
   auto& topic = p.topic(info, type);
-  auto* w = p.publisher().create_datawriter_with_profile(&topic, std::string(info.qos));
+  std::string why;
+  auto* w = with_errors_captured([&] { return p.publisher().create_datawriter_with_profile(&topic, std::string(info.qos)); },
+                                 why);
   if (w == nullptr) {
-    throw DdsError("cannot create a writer on " + std::string(info.name) +
-                   " with QoS profile '" + std::string(info.qos) + "'");
+    throw DdsError("cannot create a writer on " + std::string(info.name) + " with QoS profile '" +
+                   std::string(info.qos) + "'" +
+                   (p.secure() ? " (DDS Security: does this identity's permissions grant publishing it?)" : "") +
+                   (why.empty() ? "" : ": " + why));
   }
   return w;
 }
@@ -244,13 +340,20 @@ fdds::DataWriter* make_writer(Participant& p, const topics::TopicInfo& info,
 fdds::DataReader* make_reader(Participant& p, const topics::TopicInfo& info,
                               fdds::TopicDataType* type, fdds::DataReaderListener* l) {
   auto& topic = p.topic(info, type);
-  auto* r = p.subscriber().create_datareader_with_profile(
-      &topic, std::string(info.qos), l,
-      fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched()
-                                         << fdds::StatusMask::liveliness_changed());
+  std::string why;
+  auto* r = with_errors_captured(
+      [&] {
+        return p.subscriber().create_datareader_with_profile(
+            &topic, std::string(info.qos), l,
+            fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched()
+                                               << fdds::StatusMask::liveliness_changed());
+      },
+      why);
   if (r == nullptr) {
-    throw DdsError("cannot create a reader on " + std::string(info.name) +
-                   " with QoS profile '" + std::string(info.qos) + "'");
+    throw DdsError("cannot create a reader on " + std::string(info.name) + " with QoS profile '" +
+                   std::string(info.qos) + "'" +
+                   (p.secure() ? " (DDS Security: does this identity's permissions grant subscribing to it?)" : "") +
+                   (why.empty() ? "" : ": " + why));
   }
   return r;
 }

@@ -36,7 +36,8 @@ void print_usage(const std::string& name) {
             << "  --print-config-schema   print every configuration key as a markdown table\n"
             << "  --help                  this text\n\n"
             << "Environment: AVF_DOMAIN_ID overrides dds.domain_id; FASTDDS_DEFAULT_PROFILES_FILE\n"
-            << "names the QoS profiles when dds.profiles_file is empty.\n"
+            << "names the QoS profiles when dds.profiles_file is empty; AVF_SECURITY_DIR switches DDS\n"
+            << "Security on with that directory (dds.security).\n"
             << "Exit codes: 0 stopped cleanly, 1 runtime failure, 2 bad command line or configuration.\n";
 }
 
@@ -54,6 +55,8 @@ std::vector<config::Issue> check_common_resources(const CommonParams& common) {
   std::vector<config::Issue> issues;
   for (dds::ProfileProblem& p : dds::check_profiles(common.profiles_file, common.participant_profile))
     issues.push_back({p.participant_profile ? "dds.participant_profile" : "dds.profiles_file", std::move(p.text)});
+  for (std::string& p : dds::check_security(security_options(common)))
+    issues.push_back({"dds.security", std::move(p)});
   return issues;
 }
 
@@ -66,6 +69,18 @@ void CommonParams::declare(config::Section& top) {
     s.path("profiles_file", profiles_file,
            "QoS profiles XML; empty: the file named by FASTDDS_DEFAULT_PROFILES_FILE");
     s.string("participant_profile", participant_profile, "participant profile name in the XML");
+    s.section("security", "DDS Security (docs/security.md): authentication, access control, encryption",
+              [this](config::Section& sec) {
+                sec.boolean("enabled", security_enabled,
+                            "on: join only with this identity's certificate and permissions, and talk only to "
+                            "participants of the same lab CA; AVF_SECURITY_DIR also switches it on");
+                sec.path("dir", security_dir,
+                         "the lab's security directory (deploy/security/make-lab-pki.sh); AVF_SECURITY_DIR "
+                         "overrides it");
+                sec.string("identity", security_identity,
+                           "the identity: a sub-directory of dir with cert.pem, key.pem, permissions.p7s; "
+                           "empty: the service's name");
+              });
   });
   top.section("log", "logging", [this](config::Section& s) {
     s.string("level", log_level, "log level",
@@ -75,6 +90,10 @@ void CommonParams::declare(config::Section& top) {
     s.number("period_s", heartbeat_period_s, {.min = 0.05, .max = 10.0}, "s",
              "heartbeat period (the systemd watchdog is fed at the same rate)");
   });
+}
+
+dds::SecurityOptions security_options(const CommonParams& common) {
+  return {.enabled = common.security_enabled, .dir = common.security_dir, .identity = common.security_identity};
 }
 
 ServiceContext::ServiceContext(std::string name, const CommonParams& common)
@@ -94,6 +113,20 @@ ServiceContext::ServiceContext(std::string name, const CommonParams& common)
   po.name = name_;
   po.profiles_file = common.profiles_file;
   po.participant_profile = common.participant_profile;
+  po.security = security_options(common);
+  if (po.security.enabled) {
+    // A refused peer is a program with a certificate that is not the lab's (or none that
+    // could be checked) trying to join: worth a warning (one per participant: Fast DDS
+    // authenticates each once); the lab's own peers are routine. Not a heartbeat counter:
+    // the heartbeat's 24 are taken (experiment-logger's).
+    po.on_peer_authentication = [this](bool authorized, const std::string& who) {
+      if (authorized) {
+        log_->debug("DDS Security: authenticated participant {}", who);
+      } else {
+        log_->warn("DDS Security: refused participant {} (its certificate is not of this lab's CA, or invalid)", who);
+      }
+    };
+  }
   participant_ = std::make_unique<dds::Participant>(po);
   heartbeat_writer_ = std::make_unique<dds::Writer<msg::Heartbeat>>(*participant_);
   diagnostic_writer_ = std::make_unique<dds::Writer<msg::Diagnostic>>(*participant_);
@@ -104,7 +137,11 @@ ServiceContext::ServiceContext(std::string name, const CommonParams& common)
   diagnostic_msg_.source(name_);
   g_context.store(this);
   heartbeat_thread_ = std::thread([this] { heartbeat_loop(); });
-  log_->info("joined DDS domain {}", po.domain_id);
+  if (po.security.enabled)
+    log_->info("joined DDS domain {} with DDS Security as '{}' ({})", po.domain_id, po.security.identity,
+               po.security.dir.string());
+  else
+    log_->info("joined DDS domain {}", po.domain_id);
 }
 
 ServiceContext::~ServiceContext() {
@@ -279,6 +316,11 @@ int run_service(const std::string& name, int argc, char** argv,
     common.domain_id = *d;
   }
   if (domain_override) common.domain_id = *domain_override;
+  if (const char* env = std::getenv("AVF_SECURITY_DIR"); env != nullptr && *env != '\0') {
+    common.security_enabled = true;
+    common.security_dir = env;
+  }
+  if (common.security_identity.empty()) common.security_identity = name;
   // What the configuration names, for the check and the start alike (one place, so the two
   // refuse the same files with the same message).
   try {

@@ -7,6 +7,7 @@
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -27,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "avf/dds/security.hpp"
 #include "avf/dds/types.hpp"
 
 namespace avf::dds {
@@ -41,9 +43,13 @@ struct ParticipantOptions {
   std::string name;                           // participant name: the service name
   std::filesystem::path profiles_file;        // empty: FASTDDS_DEFAULT_PROFILES_FILE / built-in
   std::string participant_profile = "avf_participant";
+  SecurityOptions security;                   // off: a plain participant
+  // With security: called (from a middleware thread) when a remote participant was
+  // authenticated or refused, with its name where discovery told it, else its GUID.
+  std::function<void(bool authorized, const std::string& who)> on_peer_authentication;
 };
 
-class Participant {
+class Participant : private eprosima::fastdds::dds::DomainParticipantListener {
  public:
   explicit Participant(const ParticipantOptions& options);
   ~Participant();
@@ -52,6 +58,11 @@ class Participant {
 
   eprosima::fastdds::dds::DomainParticipant& raw() { return *participant_; }
   int domain_id() const { return domain_id_; }
+  // Whether DDS Security is on for this participant (authentication, access control).
+  bool secure() const { return secure_; }
+  // With security: remote participants authenticated and refused so far.
+  std::uint64_t peers_authenticated() const { return peers_authenticated_.load(std::memory_order_relaxed); }
+  std::uint64_t peers_refused() const { return peers_refused_.load(std::memory_order_relaxed); }
 
   // The topic `info`, created on first use with `type` registered under info.type.
   eprosima::fastdds::dds::Topic& topic(const topics::TopicInfo& info,
@@ -61,7 +72,17 @@ class Participant {
 
  private:
   std::mutex mutex_;
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+  void onParticipantAuthentication(eprosima::fastdds::dds::DomainParticipant*,
+                                   eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
+
   int domain_id_;
+  bool secure_ = false;
+  std::function<void(bool, const std::string&)> on_peer_authentication_;
+  std::mutex peers_mutex_;
+  std::map<std::string, std::string> peer_names_;  // GUID prefix -> participant name (discovered)
+  std::atomic<std::uint64_t> peers_authenticated_{0}, peers_refused_{0};
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

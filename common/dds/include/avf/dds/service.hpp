@@ -39,10 +39,19 @@ struct CommonParams {
   std::int64_t domain_id = 0;
   std::filesystem::path profiles_file;
   std::string participant_profile = "avf_participant";
+  // dds.security: DDS Security with the lab's certificates (docs/security.md). The
+  // identity defaults to the service's name; AVF_SECURITY_DIR switches it on with that
+  // directory (it can switch security on, never off).
+  bool security_enabled = false;
+  std::filesystem::path security_dir;
+  std::string security_identity;
   std::string log_level = "info";
   double heartbeat_period_s = 1.0;
   void declare(config::Section& top);
 };
+
+// The participant's security options from the dds.security keys (after the environment).
+dds::SecurityOptions security_options(const CommonParams& common);
 
 class ServiceContext {
  public:
