@@ -8,6 +8,9 @@
 #
 # usage: deploy/run-sim-lab.sh [--subjects N] [--tasks 1,2,3] [--realtime] [--out DIR]
 #                              [--domain N] [--trial-timeout S] [--no-build] [--build-dir DIR]
+#                              [--secure]
+# --secure: DDS Security on (docs/security.md): a lab CA and one identity per process are
+# made in the output directory, and every process (vfctl as the operator) joins with them.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 subjects=1
@@ -19,6 +22,7 @@ out=$root/out/sim-lab
 trial_timeout=180
 build_it=1
 build=$root/build
+secure=0
 while [ $# -gt 0 ]; do
   case $1 in
     --subjects) subjects=$2; shift 2 ;;
@@ -29,7 +33,8 @@ while [ $# -gt 0 ]; do
     --trial-timeout) trial_timeout=$2; shift 2 ;;
     --no-build) build_it=0; shift ;;
     --build-dir) build=$2; shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    --secure) secure=1; shift ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) echo "run-sim-lab: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -51,9 +56,26 @@ mkdir -p "$out/logs"
 cp -r "$root/configs" "$out/configs"
 export AVF_DOMAIN_ID=$domain
 export FASTDDS_DEFAULT_PROFILES_FILE=$out/configs/qos/avf_qos.xml
+if [ $secure -eq 1 ]; then
+  "$root/deploy/security/make-lab-pki.sh" "$out/security" > "$out/logs/make-lab-pki.log" 2>&1 ||
+    { cat "$out/logs/make-lab-pki.log" >&2; echo "run-sim-lab: cannot make the lab's certificates" >&2; exit 1; }
+  export AVF_SECURITY_DIR=$out/security
+  # One process after another, 300 ms apart: Fast DDS 2.9's authentication handshake can
+  # stall for good between two participants that start at the same moment (3 of 6 secured
+  # start-ups of the whole lab at once had one such pair; 8 of 8 staggered were complete;
+  # docs/security.md, "Start one after another").
+  python3 - "$out/configs/launch/$launch" <<'PY'
+import json, sys
+launch = json.load(open(sys.argv[1]))
+for k, p in enumerate(launch["processes"]):
+    if k > 0:
+        p["start_delay_ms"] = max(p.get("start_delay_ms", 0), 300)
+json.dump(launch, open(sys.argv[1], "w"), indent=1)
+PY
+fi
 all="robot-driver,fixture-controller,path-server,myo-bridge,intent-estimator,experiment-logger,sim-operator"
 
-echo "== simulated lab ($clock clock) on DDS domain $domain; output in $out"
+echo "== simulated lab ($clock clock$([ $secure -eq 1 ] && echo ', DDS Security')) on DDS domain $domain; output in $out"
 "$bin/avf-supervisor" --launch "$out/configs/launch/$launch" --bin-dir "$bin" \
   --config-dir "$out/configs" --log-dir "$out/logs" --status-file "$out/status.json" \
   2> "$out/supervisor.log" &

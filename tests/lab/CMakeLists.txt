@@ -6,6 +6,12 @@ add_test(NAME sim_lab
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_lab_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(sim_lab PROPERTIES LABELS wiring RUN_SERIAL TRUE TIMEOUT 1500 ENVIRONMENT "AVF_DOMAIN_ID=153")
 
+# The same with DDS Security on (issue 16): Task 3, free then VF, every process with its
+# own certificate and permissions; the same checks of the database, the clutch included.
+add_test(NAME sim_lab_secure
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_lab_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} --secure --tasks 3)
+set_tests_properties(sim_lab_secure PROPERTIES LABELS wiring RUN_SERIAL TRUE TIMEOUT 900 ENVIRONMENT "AVF_DOMAIN_ID=198")
+
 # SIGKILL of experiment-logger in the middle of a trial inside the whole lab (issue 7):
 # the supervisor restarts it, the session and trial go on, nothing committed is lost.
 add_test(NAME sim_lab_logger_kill

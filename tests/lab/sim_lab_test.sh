@@ -15,27 +15,46 @@
 #  - every trial started from the robot's start pose (RobotState.pose_resets changes in
 #    each trial), which makes the free-vs-VF comparison one of the same seeded surgeon
 #    from the same state.
+# With --secure (the test sim_lab_secure), every process joins with DDS Security
+# (docs/security.md) and the same checks hold; --tasks runs fewer tasks (checked alike).
 # Run by hand: tests/lab/sim_lab_test.sh build .
-# usage: sim_lab_test.sh BUILD_DIR SOURCE_DIR
+# usage: sim_lab_test.sh BUILD_DIR SOURCE_DIR [--secure] [--tasks 1,2,3]
 set -u
 build=$1 src=$2
+shift 2
+tasks=1,2,3 extra=()
+while [ $# -gt 0 ]; do
+  case $1 in
+    --secure) extra+=(--secure); shift ;;
+    --tasks) tasks=$2; shift 2 ;;
+    *) echo "sim_lab_test: unknown option $1" >&2; exit 2 ;;
+  esac
+done
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 "$src/deploy/run-sim-lab.sh" --no-build --build-dir "$build" --out "$out/lab" --domain "${AVF_DOMAIN_ID:-153}" \
-  --trial-timeout 400 > "$out/run.log" 2>&1
+  --trial-timeout 400 --tasks "$tasks" "${extra[@]}" > "$out/run.log" 2>&1
 rc=$?
 tr '\r' '\n' < "$out/run.log" | grep -v '^ *[0-9]*s ' | tail -60
 [ $rc -eq 0 ] || { echo "FAIL: run-sim-lab exit $rc"; for f in "$out"/lab/logs/*.log; do echo "--- $f"; tail -5 "$f"; done; exit 1; }
-python3 - "$out/lab/session.sqlite" "$src/configs/intent-estimator.json" <<'PY'
+if [ ${#extra[@]} -gt 0 ]; then
+  grep -q "DDS Security" "$out/run.log" || { echo "FAIL: the lab did not run with DDS Security"; exit 1; }
+  n=$(grep -l "with DDS Security as" "$out"/lab/logs/*.log | wc -l)
+  echo "ok: $n of 7 services joined with DDS Security"
+  [ "$n" -eq 7 ] || exit 1
+fi
+python3 - "$out/lab/session.sqlite" "$src/configs/intent-estimator.json" "$tasks" <<'PY'
 import json, math, sqlite3, sys
 con = sqlite3.connect(sys.argv[1])
+tasks = [int(k) for k in sys.argv[3].split(",")]
 bad = []
 def check(ok, what):
     print(("ok: " if ok else "FAIL: ") + what)
     if not ok: bad.append(what)
 trials = con.execute("SELECT id, task, condition, outcome, summary FROM trials ORDER BY id").fetchall()
 check(sorted((t[1], t[2]) for t in trials if t[3] == "completed") ==
-      sorted((k, c) for k in (1, 2, 3) for c in ("free", "vf")), f"six completed trials: {[(t[1], t[2], t[3]) for t in trials]}")
+      sorted((k, c) for k in tasks for c in ("free", "vf")),
+      f"{2 * len(tasks)} completed trials: {[(t[1], t[2], t[3]) for t in trials]}")
 tid = {(t[1], t[2]): t[0] for t in trials}
 for t in trials:
     topics = json.loads(t[4] or "{}").get("topics", {})
@@ -54,15 +73,17 @@ m = {(tr, n): v for tr, n, v in vals}
 def metric(task, cond, name):
     return m.get((tid.get((task, cond)), name))
 for task, name in ((1, "tracking_error_mean"), (2, "target_error_b_mean_abs"), (3, "tracking_error_mean")):
+    if task not in tasks: continue
     f, v = metric(task, "free", name), metric(task, "vf", name)
     check(f is not None and v is not None and v < f,
           f"task {task} {name}: free {1e3 * (f or 0):.3f} mm, VF {1e3 * (v or 0):.3f} mm ({100 * ((v or 0) - (f or 1)) / (f or 1):+.0f} %)")
-for task in (2, 3):
+for task in (k for k in (2, 3) if k in tasks):
     for cond in ("free", "vf"):
         marks, targets = metric(task, cond, "marks"), metric(task, cond, "targets_marked")
         check(marks == 6 and targets == 6, f"task {task} {cond}: {marks} marks on {targets} of 6 targets")
 
 # Task 3 with the fixture: the clutch.
+if 3 not in tasks: sys.exit(1 if bad else 0)
 t3 = tid.get((3, "vf"))
 threshold = json.load(open(sys.argv[2])).get("intent", {}).get("processing", {}).get("threshold_open", 0.3)
 gmax = con.execute("SELECT MAX(gamma) FROM activation WHERE trial = ?", (t3,)).fetchone()[0] or 0.0

@@ -164,3 +164,14 @@ target_link_libraries(robot_state_clock PRIVATE avf_dds avf_warnings)
 add_test(NAME emg_calibration_prompt
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/emg_calibration_prompt_test.sh $<TARGET_FILE_DIR:avf-vfctl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(emg_calibration_prompt PROPERTIES LABELS wiring TIMEOUT 180 ENVIRONMENT "AVF_DOMAIN_ID=190")
+
+# DDS Security (docs/security.md): a program without a certificate, with another lab's
+# CA, with an expired certificate or with an identity not entitled to the topic cannot
+# move the robot; an eavesdropper finds no subject data in the clear; a secured service
+# without its files refuses to start and says which are missing.
+add_executable(dds_probe dds_probe.cpp)
+target_link_libraries(dds_probe PRIVATE avf_dds nlohmann_json::nlohmann_json avf_warnings)
+add_test(NAME dds_security
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds_security_test.sh $<TARGET_FILE:avf-robot-driver> $<TARGET_FILE:avf-vfctl>
+          $<TARGET_FILE:dds_probe> ${PROJECT_SOURCE_DIR})
+set_tests_properties(dds_security PROPERTIES LABELS wiring TIMEOUT 240 ENVIRONMENT "AVF_DOMAIN_ID=197")
