@@ -93,7 +93,18 @@ die() {
   exit 1
 }
 
-vf status --expect "$all" --allow-degraded --wait 60 > "$out/status.txt" || { cat "$out/status.txt"; die "not every process came up; see $out/logs"; }
+if ! vf status --expect "$all" --allow-degraded --wait 60 > "$out/status.txt" 2> "$out/status.err"; then
+  # Secured, a process that is running but unheard is the handshake stall the mesh check
+  # below mends; else the start failed.
+  [ $secure -eq 1 ] || { cat "$out/status.txt" "$out/status.err"; die "not every process came up; see $out/logs"; }
+fi
+if [ $secure -eq 1 ]; then
+  # Every process authenticated with the six others and this vfctl (deploy/dds-mesh.sh).
+  # shellcheck source=deploy/dds-mesh.sh
+  . "$root/deploy/dds-mesh.sh"
+  heal_dds_mesh vf "$all" 7 "$out/configs" "$out/mesh.txt" || { cat "$out/mesh.txt"; die "the secured lab's DDS mesh is incomplete"; }
+  vf status --wait 1.5 > "$out/status.txt" || true
+fi
 cat "$out/status.txt"
 
 session_state() {  # prints "trial_active trial_id" of the latched SessionState

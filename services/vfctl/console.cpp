@@ -24,6 +24,8 @@ dds::Participant& Console::participant() {
     o.name = "vfctl";
     o.profiles_file = profiles_file_;
     o.security = security_;
+    o.peers = peers_;
+    o.discovery_server = discovery_server_;
     participant_ = std::make_unique<dds::Participant>(o);
   }
   return *participant_;

@@ -25,8 +25,13 @@ inline constexpr int kExitMissing = 3;  // status --expect: a process is missing
 // The global part of the command line, and the DDS participant of the online commands.
 class Console {
  public:
-  Console(int domain_id, std::filesystem::path profiles_file, dds::SecurityOptions security = {})
-      : domain_id_(domain_id), profiles_file_(std::move(profiles_file)), security_(std::move(security)) {}
+  Console(int domain_id, std::filesystem::path profiles_file, dds::SecurityOptions security = {},
+          std::vector<std::string> peers = {}, std::string discovery_server = {})
+      : domain_id_(domain_id),
+        profiles_file_(std::move(profiles_file)),
+        security_(std::move(security)),
+        peers_(std::move(peers)),
+        discovery_server_(std::move(discovery_server)) {}
 
   int domain_id() const { return domain_id_; }
   // Joins the domain on first use (offline commands never do). Throws dds::DdsError.
@@ -36,6 +41,8 @@ class Console {
   int domain_id_;
   std::filesystem::path profiles_file_;
   dds::SecurityOptions security_;
+  std::vector<std::string> peers_;
+  std::string discovery_server_;
   std::unique_ptr<dds::Participant> participant_;
 };
 

@@ -105,6 +105,11 @@ int main(int argc, char** argv) {
       ->type_name("DIR");
   app.add_option("--identity", identity, "the identity in the security directory (default: operator)")
       ->type_name("NAME");
+  std::string peers_text, discovery_server;
+  app.add_option("--peers", peers_text, "discover these hosts by unicast (comma-separated IPv4), as dds.peers")
+      ->type_name("A,B");
+  app.add_option("--discovery-server", discovery_server, "use these discovery servers (IP:PORT;...), as dds.discovery_server")
+      ->type_name("IP:PORT");
 
   Command chosen;
   add_status(app, chosen);
@@ -154,8 +159,15 @@ int main(int argc, char** argv) {
     if (const char* env = std::getenv("AVF_SECURITY_DIR"); env && *env) security_dir_text = env;
   }
   if (!security_dir_text.empty()) security = {.enabled = true, .dir = security_dir_text, .identity = identity};
+  std::vector<std::string> peers;
+  for (std::size_t start = 0; !peers_text.empty();) {
+    const std::size_t comma = peers_text.find(',', start);
+    peers.push_back(peers_text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
   Console console(domain, profiles_text.empty() ? default_profiles() : std::filesystem::path(profiles_text),
-                  std::move(security));
+                  std::move(security), std::move(peers), discovery_server);
   try {
     return chosen(console);
   } catch (const std::exception& e) {

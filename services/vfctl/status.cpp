@@ -19,7 +19,15 @@ struct StatusOptions {
   std::string expect;  // comma-separated process names
   bool json = false;
   bool allow_degraded = false;
+  std::int64_t expect_peers = 0;  // with --expect: each one's dds_peers counter at least this
 };
+
+// A heartbeat's counter `name`, or -1.
+std::int64_t counter_of(const msg::Heartbeat& hb, const char* name) {
+  for (const auto& c : hb.counters())
+    if (c.name() == name) return c.value();
+  return -1;
+}
 
 const char* state_name(msg::ProcessState s) {
   switch (s) {
@@ -61,10 +69,11 @@ int run_status(Console& console, const StatusOptions& o) {
   auto up = [&](msg::ProcessState s) {
     return s == msg::PROCESS_RUNNING || (o.allow_degraded && s == msg::PROCESS_DEGRADED);
   };
+  auto meshed = [&](const msg::Heartbeat& hb) { return o.expect_peers <= 0 || counter_of(hb, "dds_peers") >= o.expect_peers; };
   auto all_expected_running = [&] {
     for (const auto& e : expect) {
       bool ok = false;
-      for (const auto& [k, s] : seen) ok |= s.last.name() == e && up(s.last.state());
+      for (const auto& [k, s] : seen) ok |= s.last.name() == e && up(s.last.state()) && meshed(s.last);
       if (!ok) return false;
     }
     return true;
@@ -111,6 +120,9 @@ int run_status(Console& console, const StatusOptions& o) {
         std::cerr << "vfctl status: no heartbeat from " << e << "\n";
       } else if (!up(newest[e]->last.state())) {
         std::cerr << "vfctl status: " << e << " is " << state_name(newest[e]->last.state()) << "\n";
+      } else if (!meshed(newest[e]->last)) {
+        std::cerr << "vfctl status: " << e << " is matched with " << counter_of(newest[e]->last, "dds_peers")
+                  << " DDS participants, fewer than " << o.expect_peers << "\n";
       }
     }
     return kExitMissing;
@@ -134,6 +146,10 @@ void add_status(CLI::App& app, Command& chosen) {
   sub->add_option("--expect", o->expect, "processes that must be up, comma-separated")
       ->type_name("NAME,...");
   sub->add_flag("--allow-degraded", o->allow_degraded, "with --expect: DEGRADED counts as up");
+  sub->add_option("--expect-peers", o->expect_peers,
+                  "with --expect: each must be matched with at least N DDS participants (its dds_peers counter; "
+                  "this vfctl counts): a secured lab's mesh is complete (docs/security.md)")
+      ->check(kPositiveInteger);
   sub->add_flag("--json", o->json, "one heartbeat per line as JSON, with age_s and state_name");
   on_chosen(sub, chosen, o, run_status);
 }

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <string>
 
+#include "avf/dds/participant.hpp"
 #include "avf/dds/security.hpp"
 
 namespace avf::dds {
@@ -189,6 +190,44 @@ TEST_F(SecurityCheck, PropertiesNameTheThreePluginsAndAbsoluteFileUris) {
             "file://" + (dir / "robot-driver" / "cert.pem").string());
   EXPECT_EQ(value("dds.sec.access.builtin.Access-Permissions.governance"), "file://" + (dir / "governance.p7s").string());
   EXPECT_EQ(props.size(), 9u);
+}
+
+}  // namespace
+}  // namespace avf::dds
+
+namespace avf::dds {
+namespace {
+
+// The discovery options where multicast does not reach (docs/running.md, Several hosts).
+TEST(DiscoveryOptions, PeersMustBeIpv4AddressesAndAServerExcludesSecurityAndPeers) {
+  ParticipantOptions o;
+  EXPECT_TRUE(check_discovery(o).empty());
+  o.peers = {"169.254.77.1", "10.0.0.2"};
+  EXPECT_TRUE(check_discovery(o).empty());
+  o.peers = {"169.254.77.1", "robot-pc", ""};
+  auto p = check_discovery(o);
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_NE(p[0].find("peer 'robot-pc' is not an IPv4 address"), std::string::npos) << p[0];
+  EXPECT_NE(p[1].find("peer '' is not an IPv4 address"), std::string::npos) << p[1];
+  o.peers.clear();
+  o.discovery_server = "169.254.77.3:11811";
+  EXPECT_TRUE(check_discovery(o).empty());
+  o.discovery_server = "169.254.77.3:11811;169.254.77.4:11812";
+  EXPECT_TRUE(check_discovery(o).empty());
+  o.discovery_server = "not a server";
+  p = check_discovery(o);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_NE(p[0].find("is not a list of IP:PORT"), std::string::npos) << p[0];
+  o.discovery_server = "169.254.77.3:11811";
+  o.security.enabled = true;
+  p = check_discovery(o);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_NE(p[0].find("cannot be used with DDS Security"), std::string::npos) << p[0];
+  o.security.enabled = false;
+  o.peers = {"169.254.77.1"};
+  p = check_discovery(o);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_NE(p[0].find("not both"), std::string::npos) << p[0];
 }
 
 }  // namespace

@@ -132,7 +132,11 @@ int bench_main(int argc, char** argv) {
       {"exponential tau 75 ms", "\"smoothing\": \"exponential\", \"smoothing_tau_s\": 0.075"},
   };
 
-  dds::Participant participant({.domain_id = domain, .name = "bench-emg-latency", .profiles_file = qos, .participant_profile = "avf_participant", .security = {}, .on_peer_authentication = {}});
+  dds::ParticipantOptions po;
+  po.domain_id = domain;
+  po.name = "bench-emg-latency";
+  po.profiles_file = qos;
+  dds::Participant participant(po);
   dds::Writer<msg::MuscleDrive> drive_writer(participant);
   std::atomic<bool> clutch_open{false}, calibrated{false};
   std::atomic<std::int64_t> opened_at{0};

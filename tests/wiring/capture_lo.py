@@ -2,8 +2,10 @@
 """An eavesdropper on the loopback interface, for tests/wiring/dds_security_test.sh.
 
 Captures every frame on an interface (a raw AF_PACKET socket: root) for some seconds and
-counts the frames that contain each byte pattern given, and the RTPS frames (those that
-carry the "RTPS" protocol header). Prints one JSON line.
+counts the frames that contain each byte pattern given, the RTPS frames (those that carry
+the "RTPS" protocol header), and the IPv4 multicast frames the interface sent out
+(destination MAC 01:00:5e: on a bridge's port, what the bridge forwarded to that host).
+Prints one JSON line.
 
 usage: capture_lo.py --seconds S [--iface lo] --pattern NAME=HEX [--pattern NAME=HEX ...]
 """
@@ -48,7 +50,7 @@ def main() -> int:
     if a.ready_file:
         open(a.ready_file, "w").close()
     hits = {name: 0 for name in patterns}
-    frames = rtps = nbytes = 0
+    frames = rtps = nbytes = multicast_out = 0
     end = time.monotonic() + a.seconds
     while True:
         left = end - time.monotonic()
@@ -60,6 +62,8 @@ def main() -> int:
         data, addr = s.recvfrom(65535)
         # Loopback shows each frame twice (outgoing and incoming): count it once.
         if addr[2] == socket.PACKET_OUTGOING:
+            if a.iface != "lo" and data[:3] == b"\x01\x00\x5e":
+                multicast_out += 1
             continue
         frames += 1
         nbytes += len(data)
@@ -69,7 +73,7 @@ def main() -> int:
             if pat in data:
                 hits[name] += 1
     print(json.dumps({"iface": a.iface, "seconds": a.seconds, "frames": frames, "rtps_frames": rtps,
-                      "bytes": nbytes, "hits": hits}))
+                      "bytes": nbytes, "multicast_out": multicast_out, "hits": hits}))
     return 0
 
 

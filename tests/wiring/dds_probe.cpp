@@ -21,7 +21,8 @@
 // The JSON: "participant", "writer", "reader": "created" or the error; "states_seen",
 // "written", "received", "max_matched" (the most readers or writers matched at once).
 // --participant-profile NAME takes the participant's QoS (its transports) from that profile
-// of the profiles file (default avf_participant).
+// of the profiles file (default avf_participant); --peers A,B and --discovery-server IP:PORT
+// as dds.peers and dds.discovery_server.
 // Exit 0 whatever was refused (the refusal is the result); 2 on a bad command line.
 #include <chrono>
 #include <cstdio>
@@ -95,6 +96,14 @@ int main(int argc, char** argv) {
       else if (a == "--rate") rate = std::stod(v);
       else if (a == "--domain") po.domain_id = std::stoi(v);
       else if (a == "--participant-profile") po.participant_profile = v;
+      else if (a == "--peers") {
+        for (std::size_t start = 0;;) {
+          const std::size_t comma = v.find(',', start);
+          po.peers.push_back(v.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+          if (comma == std::string::npos) break;
+          start = comma + 1;
+        }
+      } else if (a == "--discovery-server") po.discovery_server = v;
       else if (a == "--security-dir") {
         po.security.enabled = true;
         po.security.dir = v;

@@ -4,7 +4,10 @@
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <arpa/inet.h>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastrtps/attributes/PublisherAttributes.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/attributes/SubscriberAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <tinyxml2.h>
@@ -209,6 +212,26 @@ std::vector<ProfileProblem> check_profiles(const std::filesystem::path& file, co
   return problems;
 }
 
+std::vector<std::string> check_discovery(const ParticipantOptions& o) {
+  std::vector<std::string> problems;
+  for (const std::string& a : o.peers) {
+    in_addr addr{};
+    if (inet_pton(AF_INET, a.c_str(), &addr) != 1)
+      problems.push_back("peer '" + printable(a, 64) + "' is not an IPv4 address (a.b.c.d)");
+  }
+  if (!o.discovery_server.empty()) {
+    eprosima::fastdds::rtps::RemoteServerList_t servers;
+    if (!eprosima::fastdds::rtps::load_environment_server_info(o.discovery_server, servers))
+      problems.push_back("discovery server '" + printable(o.discovery_server, 120) +
+                         "' is not a list of IP:PORT separated by ';'");
+    if (o.security.enabled)
+      problems.push_back("a discovery server cannot be used with DDS Security in Fast DDS 2.9 (its clients are never "
+                         "authenticated through it): list the hosts as peers instead");
+    if (!o.peers.empty()) problems.push_back("either peers or a discovery server, not both");
+  }
+  return problems;
+}
+
 Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) {
   load_profiles(o.profiles_file);
   auto* factory = fdds::DomainParticipantFactory::get_instance();
@@ -219,6 +242,20 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
                    "' not found in the QoS profiles");
   }
   qos.name(o.name);
+  if (const std::vector<std::string> problems = check_discovery(o); !problems.empty()) throw DdsError(problems.front());
+  auto& builtin = qos.wire_protocol().builtin;
+  for (const std::string& a : o.peers) {
+    // No port: Fast DDS announces to the well-known ports of the first participants of
+    // the domain on that host (maxInitialPeersRange of the transport, configs/qos).
+    eprosima::fastrtps::rtps::Locator_t peer;
+    peer.kind = LOCATOR_KIND_UDPv4;
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, a);
+    builtin.initialPeersList.push_back(peer);
+  }
+  if (!o.discovery_server.empty()) {
+    eprosima::fastdds::rtps::load_environment_server_info(o.discovery_server, builtin.discovery_config.m_DiscoveryServers);
+    builtin.discovery_config.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+  }
   if (o.security.enabled) {
     const std::vector<std::string> problems = check_security(o.security);
     if (!problems.empty()) {
@@ -229,6 +266,7 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
     for (auto& [name, value] : security_properties(o.security)) qos.properties().properties().emplace_back(name, value);
   }
   on_peer_authentication_ = o.on_peer_authentication;
+  on_peers_changed_ = o.on_peers_changed;
   std::string why;
   participant_ = with_errors_captured(
       [&] {
@@ -262,12 +300,17 @@ void Participant::on_participant_discovery(fdds::DomainParticipant*,
                                            eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
   using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
   const std::string key = guid_prefix_text(info.info.m_guid.guidPrefix);
-  std::lock_guard lock(peers_mutex_);
-  if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
-    if (peer_names_.size() < 1024) peer_names_[key] = printable(info.info.m_participantName.to_string(), 64);
-  } else {
-    peer_names_.erase(key);
+  std::size_t n = 0;
+  {
+    std::lock_guard lock(peers_mutex_);
+    if (info.status == Status::DISCOVERED_PARTICIPANT || info.status == Status::CHANGED_QOS_PARTICIPANT) {
+      if (peer_names_.size() < 1024) peer_names_[key] = printable(info.info.m_participantName.to_string(), 64);
+    } else {
+      peer_names_.erase(key);
+    }
+    n = peer_names_.size();
   }
+  if (on_peers_changed_) on_peers_changed_(n);
 }
 
 void Participant::onParticipantAuthentication(fdds::DomainParticipant*,

@@ -57,6 +57,9 @@ std::vector<config::Issue> check_common_resources(const CommonParams& common) {
     issues.push_back({p.participant_profile ? "dds.participant_profile" : "dds.profiles_file", std::move(p.text)});
   for (std::string& p : dds::check_security(security_options(common)))
     issues.push_back({"dds.security", std::move(p)});
+  const dds::ParticipantOptions po = participant_options("", common);
+  for (std::string& p : dds::check_discovery(po))
+    issues.push_back({po.discovery_server.empty() ? "dds.peers" : "dds.discovery_server", std::move(p)});
   return issues;
 }
 
@@ -69,6 +72,12 @@ void CommonParams::declare(config::Section& top) {
     s.path("profiles_file", profiles_file,
            "QoS profiles XML; empty: the file named by FASTDDS_DEFAULT_PROFILES_FILE");
     s.string("participant_profile", participant_profile, "participant profile name in the XML");
+    s.string("peers", peers,
+             "hosts to discover by unicast where multicast does not reach: comma-separated IPv4 addresses "
+             "(docs/running.md, Several hosts); empty: multicast");
+    s.string("discovery_server", discovery_server,
+             "instead of multicast, the discovery servers IP:PORT;IP:PORT (the i-th run as `fastdds discovery -i i`); "
+             "not with dds.security");
     s.section("security", "DDS Security (docs/security.md): authentication, access control, encryption",
               [this](config::Section& sec) {
                 sec.boolean("enabled", security_enabled,
@@ -96,6 +105,27 @@ dds::SecurityOptions security_options(const CommonParams& common) {
   return {.enabled = common.security_enabled, .dir = common.security_dir, .identity = common.security_identity};
 }
 
+dds::ParticipantOptions participant_options(const std::string& name, const CommonParams& common) {
+  dds::ParticipantOptions po;
+  po.domain_id = static_cast<int>(common.domain_id);
+  po.name = name;
+  po.profiles_file = common.profiles_file;
+  po.participant_profile = common.participant_profile;
+  std::size_t start = 0;
+  while (start <= common.peers.size() && !common.peers.empty()) {
+    const std::size_t comma = common.peers.find(',', start);
+    std::string item = common.peers.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    item.erase(0, item.find_first_not_of(' '));
+    item.erase(item.find_last_not_of(' ') + 1);
+    po.peers.push_back(item);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  po.discovery_server = common.discovery_server;
+  po.security = security_options(common);
+  return po;
+}
+
 ServiceContext::ServiceContext(std::string name, const CommonParams& common)
     : name_(std::move(name)),
       heartbeat_period_(std::chrono::nanoseconds(
@@ -108,17 +138,11 @@ ServiceContext::ServiceContext(std::string name, const CommonParams& common)
   log_->set_level(spdlog::level::from_str(common.log_level));
   log_->set_pattern("[%H:%M:%S.%e] [%n] [%^%l%$] %v");
 
-  dds::ParticipantOptions po;
-  po.domain_id = static_cast<int>(common.domain_id);
-  po.name = name_;
-  po.profiles_file = common.profiles_file;
-  po.participant_profile = common.participant_profile;
-  po.security = security_options(common);
+  dds::ParticipantOptions po = participant_options(name_, common);
   if (po.security.enabled) {
     // A refused peer is a program with a certificate that is not the lab's (or none that
     // could be checked) trying to join: worth a warning (one per participant: Fast DDS
-    // authenticates each once); the lab's own peers are routine. Not a heartbeat counter:
-    // the heartbeat's 24 are taken (experiment-logger's).
+    // authenticates each once); the lab's own peers are routine.
     po.on_peer_authentication = [this](bool authorized, const std::string& who) {
       if (authorized) {
         log_->debug("DDS Security: authenticated participant {}", who);
@@ -127,6 +151,11 @@ ServiceContext::ServiceContext(std::string name, const CommonParams& common)
       }
     };
   }
+  // The participants this one is matched with now (with DDS Security: authenticated), in
+  // the heartbeat: how an operator sees that a secured lab's mesh is complete (a pair whose
+  // handshake stalled shows as one peer missing on both sides, docs/security.md).
+  std::atomic<std::int64_t>* peers = &counter("dds_peers");
+  po.on_peers_changed = [peers](std::size_t n) { peers->store(static_cast<std::int64_t>(n), std::memory_order_relaxed); };
   participant_ = std::make_unique<dds::Participant>(po);
   heartbeat_writer_ = std::make_unique<dds::Writer<msg::Heartbeat>>(*participant_);
   diagnostic_writer_ = std::make_unique<dds::Writer<msg::Diagnostic>>(*participant_);
@@ -171,7 +200,7 @@ std::atomic<std::int64_t>& ServiceContext::counter(const std::string& name) {
   for (auto& [n, v] : counters_) {
     if (n == name) return v;
   }
-  if (counters_.size() >= 24) throw std::logic_error("more than 24 heartbeat counters");
+  if (counters_.size() >= 32) throw std::logic_error("more than 32 heartbeat counters");
   counters_.emplace_back(std::piecewise_construct, std::forward_as_tuple(name),
                          std::forward_as_tuple(0));
   return counters_.back().second;

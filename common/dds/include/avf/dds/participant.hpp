@@ -43,10 +43,19 @@ struct ParticipantOptions {
   std::string name;                           // participant name: the service name
   std::filesystem::path profiles_file;        // empty: FASTDDS_DEFAULT_PROFILES_FILE / built-in
   std::string participant_profile = "avf_participant";
+  // Discovery where multicast does not reach (docs/running.md, "Several hosts"): the
+  // IPv4 addresses of the other hosts, announced to by unicast (works with security), or
+  // the discovery servers ("IP:PORT;IP:PORT", the i-th run as `fastdds discovery -i i`;
+  // Fast DDS 2.9 cannot authenticate through one, so not with security).
+  std::vector<std::string> peers;
+  std::string discovery_server;
   SecurityOptions security;                   // off: a plain participant
   // With security: called (from a middleware thread) when a remote participant was
   // authenticated or refused, with its name where discovery told it, else its GUID.
   std::function<void(bool authorized, const std::string& who)> on_peer_authentication;
+  // Called (from a middleware thread) with the number of remote participants discovered
+  // now (with security: authenticated), whenever it changes.
+  std::function<void(std::size_t)> on_peers_changed;
 };
 
 class Participant : private eprosima::fastdds::dds::DomainParticipantListener {
@@ -80,6 +89,7 @@ class Participant : private eprosima::fastdds::dds::DomainParticipantListener {
   int domain_id_;
   bool secure_ = false;
   std::function<void(bool, const std::string&)> on_peer_authentication_;
+  std::function<void(std::size_t)> on_peers_changed_;
   std::mutex peers_mutex_;
   std::map<std::string, std::string> peer_names_;  // GUID prefix -> participant name (discovered)
   std::atomic<std::uint64_t> peers_authenticated_{0}, peers_refused_{0};
@@ -88,6 +98,10 @@ class Participant : private eprosima::fastdds::dds::DomainParticipantListener {
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*, std::less<>> topics_;
 };
+
+// What is wrong with the discovery options (peers, discovery_server, and their
+// combination with security), one entry each; empty: usable.
+std::vector<std::string> check_discovery(const ParticipantOptions& options);
 
 // Loads the XML profiles once per process (before any default QoS is read): `file`, else
 // FASTDDS_DEFAULT_PROFILES_FILE. Throws DdsError naming the file and what is wrong.

@@ -42,6 +42,8 @@ struct CommonParams {
   // dds.security: DDS Security with the lab's certificates (docs/security.md). The
   // identity defaults to the service's name; AVF_SECURITY_DIR switches it on with that
   // directory (it can switch security on, never off).
+  std::string peers;             // dds.peers: comma-separated IPv4 addresses
+  std::string discovery_server;  // dds.discovery_server: IP:PORT;IP:PORT
   bool security_enabled = false;
   std::filesystem::path security_dir;
   std::string security_identity;
@@ -52,6 +54,8 @@ struct CommonParams {
 
 // The participant's security options from the dds.security keys (after the environment).
 dds::SecurityOptions security_options(const CommonParams& common);
+// The participant's options from every dds.* key, for the service `name`.
+dds::ParticipantOptions participant_options(const std::string& name, const CommonParams& common);
 
 class ServiceContext {
  public:
