@@ -23,8 +23,9 @@ packages=(
   libsqlite3-dev sqlite3
   # second DDS vendor for the cross-vendor subscriber test
   cyclonedds-dev cyclonedds-tools
-  # process tools used by the supervisor and the tests
-  procps psmisc
+  # process tools used by the supervisor and the tests; ip netns and bridge for the
+  # three-host test (tests/lab/multihost_test.sh)
+  procps psmisc iproute2
   # JSON checks in the wiring tests
   python3
   # the fuzz targets (deploy/run-fuzz.sh): clang with libFuzzer and the sanitizer runtimes,
