@@ -194,9 +194,9 @@ TEST(Json, ASequenceLongerThanItsIdlBoundIsRefusedNamingTheFieldAndTheBound) {
   EXPECT_EQ(error(samples(33), msg::EmgFrame{}),
             "samples: 33 elements, more than the 32 the IDL allows (sequence<..., 32>)");
   EXPECT_EQ(error(samples(32), msg::EmgFrame{}), "");
-  nlohmann::json counters = {{"counters", std::vector<nlohmann::json>(25, nlohmann::json::object())}};
+  nlohmann::json counters = {{"counters", std::vector<nlohmann::json>(33, nlohmann::json::object())}};
   EXPECT_EQ(error(counters, msg::Heartbeat{}),
-            "counters: 25 elements, more than the 24 the IDL allows (sequence<..., 24>)");
+            "counters: 33 elements, more than the 32 the IDL allows (sequence<..., 32>)");
   // A bound above 255 (another kind of TypeIdentifier in the TypeObject).
   EXPECT_EQ(error(nlohmann::json{{"knots", std::vector<double>(8193, 0.0)}}, msg::Path{}),
             "knots: 8193 elements, more than the 8192 the IDL allows (sequence<..., 8192>)");
