@@ -102,7 +102,8 @@ case_run() {
   python3 - "$tmp/$name.states.jsonl" "$tmp/$name.probe.json" "$missed" <<'PY'
 import json, math, sys
 states = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
-probe = json.loads(open(sys.argv[2]).read())
+# The probe's JSON is its last line (Fast DDS prints a refusal on stdout before it).
+probe = json.loads([l for l in open(sys.argv[2]) if l.startswith("{")][-1])
 applied = max((math.sqrt(sum(x * x for x in s["applied_f_ve"])) for s in states), default=float("nan"))
 def short(v):
     return "-" if v is None else "created" if v == "created" else "refused"
@@ -175,7 +176,8 @@ eavesdrop() {  # eavesdrop NAME SEC(lab|none): prints the capture's JSON and bot
   python3 - "$tmp/$name.capture.json" "$tmp/$name.emg-in.json" "$tmp/$name.cmd-in.json" <<'PY'
 import json, sys
 cap = json.load(open(sys.argv[1]))
-emg, cmd = json.load(open(sys.argv[2])), json.load(open(sys.argv[3]))
+last = lambda f: json.loads([l for l in open(f) if l.startswith("{")][-1])
+emg, cmd = last(sys.argv[2]), last(sys.argv[3])
 print(cap["rtps_frames"], cap["hits"]["emg"], cap["hits"]["text"], emg.get("with_marker", 0), cmd.get("with_marker", 0))
 PY
 }
@@ -207,7 +209,7 @@ a=$!
 FASTDDS_DEFAULT_PROFILES_FILE=$tmp/qos_shm.xml "$probe" publish emg_frame --seconds 4 --participant-profile avf_participant_shm \
   --security-dir "$tmp/lab" --identity myo-bridge > "$tmp/shm-out.json" 2> "$tmp/shm-out.log"
 wait $a $cpid
-shm_in=$(python3 -c "import json; print(json.load(open('$tmp/shm-in.json')).get('with_marker', 0))")
+shm_in=$(python3 -c "import json; print(json.loads([l for l in open('$tmp/shm-in.json') if l.startswith('{')][-1]).get('with_marker', 0))")
 shm_rtps=$(python3 -c "import json; print(json.load(open('$tmp/shm.capture.json'))['rtps_frames'])")
 echo "f: over the shared-memory transport only, secured: $shm_in EMG frames arrived; $shm_rtps RTPS frames on the loopback meanwhile"
 [ "$shm_in" -gt 500 ] || fail "f: the shared-memory transport did not carry the protected topic ($shm_in frames)"

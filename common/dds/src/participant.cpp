@@ -104,10 +104,14 @@ class CreationErrors final : public fdds::LogConsumer {
 
 std::mutex g_capture_mutex;
 
-// Runs `create` with Fast DDS's errors collected; returns its result and, through `why`,
-// the first few errors ("" if none).
+// Runs `create`; only if it fails (nullptr), runs it again with Fast DDS's errors
+// collected, and returns that result with, through `why`, the first few errors ("" if
+// none). A refusal (a certificate, a permission) repeats itself; a creation that works
+// never touches the process's log consumers, which other threads use meanwhile.
 template <class F>
 auto with_errors_captured(F&& create, std::string& why) {
+  why.clear();
+  if (auto result = create(); result != nullptr) return result;
   std::lock_guard lock(g_capture_mutex);
   auto errors = std::make_shared<std::vector<std::string>>();
   fdds::Log::ClearConsumers();
