@@ -29,10 +29,6 @@
              descheduled longer on a loaded machine lost samples. -->
         <sendBufferSize>4194304</sendBufferSize>
         <receiveBufferSize>4194304</receiveBufferSize>
-        <!-- With dds.peers (unicast discovery, several hosts without multicast): announce
-             to the ports of the first 8 participants of the domain on each peer host (the
-             default, 4, misses a host's fifth process, e.g. vfctl beside three services). -->
-        <maxInitialPeersRange>8</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="avf_participant" is_default_profile="true">

@@ -249,8 +249,8 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
   if (const std::vector<std::string> problems = check_discovery(o); !problems.empty()) throw DdsError(problems.front());
   auto& builtin = qos.wire_protocol().builtin;
   for (const std::string& a : o.peers) {
-    // No port: Fast DDS announces to the well-known ports of the first participants of
-    // the domain on that host (maxInitialPeersRange of the transport, configs/qos).
+    // No port: Fast DDS announces to the well-known ports of the first 4 participants of
+    // the domain on that host (the transport's default maxInitialPeersRange).
     eprosima::fastrtps::rtps::Locator_t peer;
     peer.kind = LOCATOR_KIND_UDPv4;
     eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, a);
