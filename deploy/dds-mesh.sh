@@ -22,12 +22,12 @@ heal_dds_mesh() {
       return 0
     fi
     [ "$attempt" -eq 4 ] && break
-    # A silent process first, then one of a pair, robot-driver last (it owns the robot).
+    # The processes named short: a silent one first, then one of a pair; robot-driver only
+    # if it is the only one (it owns the simulated robot).
     victim=$({ grep -o 'vfctl status: no heartbeat from [a-z-]*' "$log" | awk '{print $6}'
                grep -o 'vfctl status: [a-z-]* is matched' "$log" | awk '{print $3}'; } |
-             awk '$1 != "robot-driver"' | head -1)
-    [ -n "$victim" ] || victim=$(grep -o 'vfctl status: [a-z-]* is matched\|no heartbeat from [a-z-]*' "$log" |
-                                 grep -o 'robot-driver' | head -1)
+             awk '$1 == "robot-driver" { driver = 1; next } { print; found = 1; exit } END { if (!found && driver) print "robot-driver" }' |
+             head -1)
     [ -n "$victim" ] || return 1
     pid=$(pgrep -f "avf-$victim --config $cfg/" | head -1)
     [ -n "$pid" ] || return 1  # not running at all: not a mesh problem

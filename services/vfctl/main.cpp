@@ -159,15 +159,8 @@ int main(int argc, char** argv) {
     if (const char* env = std::getenv("AVF_SECURITY_DIR"); env && *env) security_dir_text = env;
   }
   if (!security_dir_text.empty()) security = {.enabled = true, .dir = security_dir_text, .identity = identity};
-  std::vector<std::string> peers;
-  for (std::size_t start = 0; !peers_text.empty();) {
-    const std::size_t comma = peers_text.find(',', start);
-    peers.push_back(peers_text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
   Console console(domain, profiles_text.empty() ? default_profiles() : std::filesystem::path(profiles_text),
-                  std::move(security), std::move(peers), discovery_server);
+                  std::move(security), avf::dds::parse_peers(peers_text), discovery_server);
   try {
     return chosen(console);
   } catch (const std::exception& e) {

@@ -230,5 +230,14 @@ TEST(DiscoveryOptions, PeersMustBeIpv4AddressesAndAServerExcludesSecurityAndPeer
   EXPECT_NE(p[0].find("not both"), std::string::npos) << p[0];
 }
 
+
+TEST(DiscoveryOptions, ThePeersListIsSplitAtCommasAndTrimmed) {
+  EXPECT_TRUE(parse_peers("").empty());
+  EXPECT_EQ(parse_peers("169.254.77.1"), (std::vector<std::string>{"169.254.77.1"}));
+  EXPECT_EQ(parse_peers(" 169.254.77.1 ,169.254.77.2"), (std::vector<std::string>{"169.254.77.1", "169.254.77.2"}));
+  // An empty item stays, so that check_discovery names it.
+  EXPECT_EQ(parse_peers("10.0.0.1,,10.0.0.2,"), (std::vector<std::string>{"10.0.0.1", "", "10.0.0.2", ""}));
+}
+
 }  // namespace
 }  // namespace avf::dds

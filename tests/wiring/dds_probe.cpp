@@ -96,14 +96,8 @@ int main(int argc, char** argv) {
       else if (a == "--rate") rate = std::stod(v);
       else if (a == "--domain") po.domain_id = std::stoi(v);
       else if (a == "--participant-profile") po.participant_profile = v;
-      else if (a == "--peers") {
-        for (std::size_t start = 0;;) {
-          const std::size_t comma = v.find(',', start);
-          po.peers.push_back(v.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-          if (comma == std::string::npos) break;
-          start = comma + 1;
-        }
-      } else if (a == "--discovery-server") po.discovery_server = v;
+      else if (a == "--peers") po.peers = avf::dds::parse_peers(v);
+      else if (a == "--discovery-server") po.discovery_server = v;
       else if (a == "--security-dir") {
         po.security.enabled = true;
         po.security.dir = v;

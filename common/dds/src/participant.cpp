@@ -119,7 +119,6 @@ auto with_errors_captured(F&& create, std::string& why) {
   auto result = create();
   fdds::Log::Flush();
   fdds::Log::Reset();
-  why.clear();
   for (std::size_t i = 0; i < errors->size() && i < 3; ++i) why += (i ? "; " : "") + (*errors)[i];
   return result;
 }
@@ -214,6 +213,20 @@ std::vector<ProfileProblem> check_profiles(const std::filesystem::path& file, co
     problems.push_back({true, "no <participant profile_name=\"" + printable(participant_profile, 80) + "\"> in " + named});
   }
   return problems;
+}
+
+std::vector<std::string> parse_peers(const std::string& list) {
+  std::vector<std::string> peers;
+  if (list.empty()) return peers;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = list.find(',', start);
+    std::string item = list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    item.erase(0, item.find_first_not_of(' '));
+    item.erase(item.find_last_not_of(' ') + 1);
+    peers.push_back(std::move(item));
+    if (comma == std::string::npos) return peers;
+    start = comma + 1;
+  }
 }
 
 std::vector<std::string> check_discovery(const ParticipantOptions& o) {
@@ -320,7 +333,6 @@ void Participant::on_participant_discovery(fdds::DomainParticipant*,
 void Participant::onParticipantAuthentication(fdds::DomainParticipant*,
                                               eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) {
   const bool ok = info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT;
-  (ok ? peers_authenticated_ : peers_refused_).fetch_add(1, std::memory_order_relaxed);
   if (!on_peer_authentication_) return;
   const std::string key = guid_prefix_text(info.guid.guidPrefix);
   std::string who;

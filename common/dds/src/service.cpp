@@ -111,16 +111,7 @@ dds::ParticipantOptions participant_options(const std::string& name, const Commo
   po.name = name;
   po.profiles_file = common.profiles_file;
   po.participant_profile = common.participant_profile;
-  std::size_t start = 0;
-  while (start <= common.peers.size() && !common.peers.empty()) {
-    const std::size_t comma = common.peers.find(',', start);
-    std::string item = common.peers.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    item.erase(0, item.find_first_not_of(' '));
-    item.erase(item.find_last_not_of(' ') + 1);
-    po.peers.push_back(item);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
+  po.peers = dds::parse_peers(common.peers);
   po.discovery_server = common.discovery_server;
   po.security = security_options(common);
   return po;

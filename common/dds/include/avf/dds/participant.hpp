@@ -69,9 +69,6 @@ class Participant : private eprosima::fastdds::dds::DomainParticipantListener {
   int domain_id() const { return domain_id_; }
   // Whether DDS Security is on for this participant (authentication, access control).
   bool secure() const { return secure_; }
-  // With security: remote participants authenticated and refused so far.
-  std::uint64_t peers_authenticated() const { return peers_authenticated_.load(std::memory_order_relaxed); }
-  std::uint64_t peers_refused() const { return peers_refused_.load(std::memory_order_relaxed); }
 
   // The topic `info`, created on first use with `type` registered under info.type.
   eprosima::fastdds::dds::Topic& topic(const topics::TopicInfo& info,
@@ -92,12 +89,15 @@ class Participant : private eprosima::fastdds::dds::DomainParticipantListener {
   std::function<void(std::size_t)> on_peers_changed_;
   std::mutex peers_mutex_;
   std::map<std::string, std::string> peer_names_;  // GUID prefix -> participant name (discovered)
-  std::atomic<std::uint64_t> peers_authenticated_{0}, peers_refused_{0};
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, eprosima::fastdds::dds::Topic*, std::less<>> topics_;
 };
+
+// The peers of a comma-separated list ("169.254.77.1, 169.254.77.2"), each trimmed of
+// spaces; an empty item stays (check_discovery names it); "" gives none.
+std::vector<std::string> parse_peers(const std::string& list);
 
 // What is wrong with the discovery options (peers, discovery_server, and their
 // combination with security), one entry each; empty: usable.
