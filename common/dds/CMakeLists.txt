@@ -3,7 +3,7 @@
 # converters between IDL structs and the cores' types, and message <-> row reflection
 # for experiment-logger.
 avf_lib(dds
-  SOURCES src/participant.cpp src/security.cpp src/service.cpp src/path_msg.cpp src/fixture_msg.cpp src/session_msg.cpp src/emg_msg.cpp
+  SOURCES src/participant.cpp src/ports.cpp src/security.cpp src/service.cpp src/path_msg.cpp src/fixture_msg.cpp src/session_msg.cpp src/emg_msg.cpp
           src/command_responder.cpp
   PUBLIC avf_fixture avf_path avf_logger avf_emg avf_core avf_msgs spdlog::spdlog PkgConfig::SYSTEMD Threads::Threads)
 # libcrypto: security.cpp checks a certificate's dates and CA before the participant.

@@ -20,7 +20,7 @@ using namespace std::chrono_literals;
 
 // One participant per side, on a domain of this test process's own.
 struct Link {
-  static int domain() { return 180 + static_cast<int>(::getpid() % 40); }
+  static int domain() { return 30 + static_cast<int>(::getpid() % 9); }  // 30-38 (tests/README.md)
   static ParticipantOptions options(const char* name) {
     ParticipantOptions o;
     o.domain_id = domain();

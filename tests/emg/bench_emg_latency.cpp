@@ -91,7 +91,7 @@ int bench_main(int argc, char** argv) {
   fs::path bin = fs::read_symlink("/proc/self/exe").parent_path();
   fs::path qos = std::getenv("FASTDDS_DEFAULT_PROFILES_FILE") ? std::getenv("FASTDDS_DEFAULT_PROFILES_FILE")
                                                               : AVF_QOS_FILE;
-  int domain = 145, steps = 9;
+  int domain = 45, steps = 9;
   double level = 0.6;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];

@@ -4,7 +4,7 @@
 # then VF, and what its session database must show. 3 to 6 minutes alone on 2 cores.
 add_test(NAME sim_lab
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_lab_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(sim_lab PROPERTIES LABELS wiring RUN_SERIAL TRUE TIMEOUT 1500 ENVIRONMENT "AVF_DOMAIN_ID=153")
+set_tests_properties(sim_lab PROPERTIES LABELS wiring RUN_SERIAL TRUE TIMEOUT 1500 ENVIRONMENT "AVF_DOMAIN_ID=53")
 
 # The same with DDS Security on (issue 16) runs by hand, not here, until it passes every
 # time: `tests/lab/sim_lab_test.sh build . --secure --tasks 3`. Fast DDS 2.9's handshake
@@ -19,21 +19,21 @@ add_test(NAME sim_lab_three_hosts
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
           multicast discovery-server)
 set_tests_properties(sim_lab_three_hosts PROPERTIES LABELS wiring RUN_SERIAL TRUE TIMEOUT 900 SKIP_RETURN_CODE 77
-  ENVIRONMENT "AVF_DOMAIN_ID=199")
+  ENVIRONMENT "AVF_DOMAIN_ID=99")
 
 # SIGKILL of experiment-logger in the middle of a trial inside the whole lab (issue 7):
 # the supervisor restarts it, the session and trial go on, nothing committed is lost.
 add_test(NAME sim_lab_logger_kill
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_lab_logger_kill_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(sim_lab_logger_kill PROPERTIES LABELS wiring RUN_SERIAL TRUE TIMEOUT 400
-  ENVIRONMENT "AVF_DOMAIN_ID=154")
+  ENVIRONMENT "AVF_DOMAIN_ID=54")
 
 # Issue 15, item 1: the parameter mistake that drove the robot into FAULT, inside a guided
 # trial of the whole lab: refused with reasons, the restore acknowledged, no SAFE or FAULT.
 add_test(NAME sim_lab_force_budget
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sim_lab_force_budget_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(sim_lab_force_budget PROPERTIES LABELS wiring RUN_SERIAL TRUE TIMEOUT 400
-  ENVIRONMENT "AVF_DOMAIN_ID=168")
+  ENVIRONMENT "AVF_DOMAIN_ID=68")
 
 # Issue 15, the soak's short form: about 3 minutes of real-time trials (Task 1 free, then
 # with the fixture), every process sampled from /proc; asserts 0 lost samples on the
@@ -45,7 +45,7 @@ set_tests_properties(sim_lab_force_budget PROPERTIES LABELS wiring RUN_SERIAL TR
 add_test(NAME sim_lab_soak
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/soak.sh --minutes 2 --tasks 1 --check --fifo --build-dir ${CMAKE_BINARY_DIR})
 set_tests_properties(sim_lab_soak PROPERTIES LABELS soak RUN_SERIAL TRUE TIMEOUT 600
-  ENVIRONMENT "AVF_DOMAIN_ID=180")
+  ENVIRONMENT "AVF_DOMAIN_ID=80")
 
 # Issue 15, the fault matrix's short form: in guided Task 1 trials of the whole lab
 # (lockstep), SIGKILL of fixture-controller and of experiment-logger, 200 ms of lost
@@ -55,4 +55,4 @@ set_tests_properties(sim_lab_soak PROPERTIES LABELS soak RUN_SERIAL TRUE TIMEOUT
 add_test(NAME fault_matrix_short
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fault_matrix.sh --short --check --build-dir ${CMAKE_BINARY_DIR})
 set_tests_properties(fault_matrix_short PROPERTIES LABELS wiring RUN_SERIAL TRUE TIMEOUT 900
-  ENVIRONMENT "AVF_DOMAIN_ID=170")
+  ENVIRONMENT "AVF_DOMAIN_ID=70")

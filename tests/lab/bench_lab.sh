@@ -23,7 +23,7 @@ build=$root/build
 tasks=1
 floor_ticks=20000
 out=$root/out/bench-lab
-domain=${AVF_DOMAIN_ID:-187}
+domain=${AVF_DOMAIN_ID:-87}
 while [ $# -gt 0 ]; do
   case $1 in
     --build-dir) build=$2; shift 2 ;;

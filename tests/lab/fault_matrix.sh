@@ -27,7 +27,7 @@ cells=""
 write_doc=0
 check=0
 fifo=0
-domain=${AVF_DOMAIN_ID:-170}
+domain=${AVF_DOMAIN_ID:-70}
 procs="robot-driver fixture-controller path-server myo-bridge intent-estimator experiment-logger sim-operator"
 inputs="fixture_command hand_wrench pedal"
 while [ $# -gt 0 ]; do

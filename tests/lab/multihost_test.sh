@@ -47,7 +47,7 @@ fail() {
 started=$(date +%s)
 # shellcheck source=deploy/dds-mesh.sh
 . "$src/deploy/dds-mesh.sh"
-domain=${AVF_DOMAIN_ID:-199}
+domain=${AVF_DOMAIN_ID:-99}
 peers=169.254.77.1,169.254.77.2,169.254.77.3
 
 # --- the network -------------------------------------------------------------------

@@ -55,7 +55,7 @@ expect() {
 
 cp -r "$src/configs" "$out/configs"
 mkdir -p "$out/logs"
-export AVF_DOMAIN_ID=${AVF_DOMAIN_ID:-168}
+export AVF_DOMAIN_ID=${AVF_DOMAIN_ID:-68}
 export FASTDDS_DEFAULT_PROFILES_FILE=$out/configs/qos/avf_qos.xml
 command -v fastdds > /dev/null && fastdds shm clean > /dev/null 2>&1
 "$bin/avf-supervisor" --launch "$out/configs/launch/sim-lockstep.json" --bin-dir "$bin" \

@@ -118,7 +118,7 @@ done
 # lands in $out, as deploy/run-sim-lab.sh does.
 cp -r "$src/configs" "$out/configs"
 mkdir -p "$out/logs"
-export AVF_DOMAIN_ID=${AVF_DOMAIN_ID:-154}
+export AVF_DOMAIN_ID=${AVF_DOMAIN_ID:-54}
 export FASTDDS_DEFAULT_PROFILES_FILE=$out/configs/qos/avf_qos.xml
 command -v fastdds > /dev/null && fastdds shm clean > /dev/null 2>&1
 started=$(date +%s)

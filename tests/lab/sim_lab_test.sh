@@ -32,7 +32,7 @@ while [ $# -gt 0 ]; do
 done
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-"$src/deploy/run-sim-lab.sh" --no-build --build-dir "$build" --out "$out/lab" --domain "${AVF_DOMAIN_ID:-153}" \
+"$src/deploy/run-sim-lab.sh" --no-build --build-dir "$build" --out "$out/lab" --domain "${AVF_DOMAIN_ID:-53}" \
   --trial-timeout 400 --tasks "$tasks" "${extra[@]}" > "$out/run.log" 2>&1
 rc=$?
 tr '\r' '\n' < "$out/run.log" | grep -v '^ *[0-9]*s ' | tail -60

@@ -25,7 +25,7 @@
 # Exit 0 when the run completed (and, with --check, every bound held); 1 otherwise.
 set -u
 src=$(cd "$(dirname "$0")/../.." && pwd)
-minutes=30 build=$src/build out="" domain=${AVF_DOMAIN_ID:-181} sample_s=5 tasks=1,2,3
+minutes=30 build=$src/build out="" domain=${AVF_DOMAIN_ID:-81} sample_s=5 tasks=1,2,3
 check=0 write_doc=0 trial_timeout=240 warm_trials=1 fifo=0 configs=$src/configs
 while [ $# -gt 0 ]; do
   case $1 in

@@ -7,7 +7,7 @@ set -eu
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build=${1:-$root/build}
 ticks=${2:-20000}
-export AVF_DOMAIN_ID=${AVF_DOMAIN_ID:-159}
+export AVF_DOMAIN_ID=${AVF_DOMAIN_ID:-59}
 export FASTDDS_DEFAULT_PROFILES_FILE=$root/configs/qos/avf_qos.xml
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT

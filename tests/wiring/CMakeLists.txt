@@ -10,7 +10,7 @@ foreach(svc IN LISTS AVF_SERVICES)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/service_startup_test.sh $<TARGET_FILE:avf-${svc}>
             ${PROJECT_SOURCE_DIR}/configs/${svc}.json $<TARGET_FILE:avf-vfctl> ${svc})
   list(FIND AVF_SERVICES ${svc} _index)
-  math(EXPR _domain "120 + ${_index}")
+  math(EXPR _domain "20 + ${_index}")
   set_tests_properties(service_startup_${svc} PROPERTIES LABELS wiring TIMEOUT 60
     ENVIRONMENT "AVF_DOMAIN_ID=${_domain};FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
 endforeach()
@@ -22,7 +22,7 @@ add_test(NAME supervisor_integration
 # RUN_SERIAL: it starts the whole lab (7 processes); beside other wiring tests on 2 cores
 # the restart after SIGKILL was once slower than the wait.
 set_tests_properties(supervisor_integration PROPERTIES LABELS wiring TIMEOUT 120 RUN_SERIAL TRUE
-  ENVIRONMENT "AVF_DOMAIN_ID=140")
+  ENVIRONMENT "AVF_DOMAIN_ID=40")
 
 # fixture-controller over real DDS with a scripted robot-state stream.
 add_executable(fixture_controller_e2e fixture_controller_e2e.cpp)
@@ -30,24 +30,24 @@ target_link_libraries(fixture_controller_e2e PRIVATE avf_dds avf_warnings)
 add_test(NAME fixture_controller_e2e
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fixture_controller_e2e.sh $<TARGET_FILE:avf-fixture-controller>
           $<TARGET_FILE:fixture_controller_e2e> ${_qos})
-set_tests_properties(fixture_controller_e2e PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=141")
+set_tests_properties(fixture_controller_e2e PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=41")
 
 # The EMG chain over DDS: muscle drive -> myo-bridge -> intent-estimator, calibration via vfctl.
 add_test(NAME emg_chain_over_dds
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/emg_chain_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${_qos})
-set_tests_properties(emg_chain_over_dds PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=142")
+set_tests_properties(emg_chain_over_dds PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=42")
 
 # avf-myo-bridge with source "myo" on a pseudo-terminal served by the emulated BLED112 +
 # Myo (tests/emg/bled112_emulator.*), replaying a real recording.
 add_test(NAME myo_bridge_over_pty_dds
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/myo_bridge_pty_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
           ${_qos} ${PROJECT_SOURCE_DIR}/tests/emg/data/libemg_emg_data_myo.csv)
-set_tests_properties(myo_bridge_over_pty_dds PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=143")
+set_tests_properties(myo_bridge_over_pty_dds PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=43")
 # The same with garbage on the port: counted in the heartbeat, a warning every 10 s.
 add_test(NAME myo_bridge_garbage_on_pty
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/myo_bridge_garbage_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
           ${_qos} ${PROJECT_SOURCE_DIR}/tests/emg/data/libemg_emg_data_myo.csv)
-set_tests_properties(myo_bridge_garbage_on_pty PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=158")
+set_tests_properties(myo_bridge_garbage_on_pty PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=58")
 
 # experiment-logger over real DDS: sessions, trials, a 1 kHz stream without gaps, metrics,
 # vfctl export; and SIGKILL of the logger in the middle of a trial. The publisher is a
@@ -60,16 +60,16 @@ foreach(t e2e sigkill)
             $<TARGET_FILE:avf-vfctl> $<TARGET_FILE:avf_logger_test_publisher> ${PROJECT_SOURCE_DIR})
 endforeach()
 set_tests_properties(logger_e2e PROPERTIES LABELS wiring TIMEOUT 180
-  ENVIRONMENT "AVF_DOMAIN_ID=146;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
+  ENVIRONMENT "AVF_DOMAIN_ID=46;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
 set_tests_properties(logger_sigkill PROPERTIES LABELS wiring TIMEOUT 180
-  ENVIRONMENT "AVF_DOMAIN_ID=147;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
+  ENVIRONMENT "AVF_DOMAIN_ID=47;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
 # The outages in the record: a publisher killed and restarted twice during a trial (gaps
 # with reason writer_lost, counted in the summaries), then the logger itself.
 add_test(NAME logger_outages
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/logger_outage_test.sh $<TARGET_FILE:avf-experiment-logger>
           $<TARGET_FILE:avf-vfctl> $<TARGET_FILE:avf_logger_test_publisher> ${PROJECT_SOURCE_DIR})
 set_tests_properties(logger_outages PROPERTIES LABELS wiring TIMEOUT 180
-  ENVIRONMENT "AVF_DOMAIN_ID=156;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
+  ENVIRONMENT "AVF_DOMAIN_ID=56;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
 
 # A stopped reader of RobotState (path-server, SIGSTOP 2 s) during a lockstep trial: the
 # logger's record of the control topics stays true (every sample missing by seq in a gap
@@ -79,7 +79,7 @@ set_tests_properties(logger_outages PROPERTIES LABELS wiring TIMEOUT 180
 add_test(NAME logger_stopped_reader
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/logger_stopped_reader_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
           ${PROJECT_SOURCE_DIR})
-set_tests_properties(logger_stopped_reader PROPERTIES LABELS wiring TIMEOUT 180 ENVIRONMENT "AVF_DOMAIN_ID=186")
+set_tests_properties(logger_stopped_reader PROPERTIES LABELS wiring TIMEOUT 180 ENVIRONMENT "AVF_DOMAIN_ID=86")
 
 # robot-driver through real processes: lockstep = real time, watchdog, rejected commands.
 add_executable(driver_responder driver_responder.cpp)
@@ -88,14 +88,14 @@ add_test(NAME robot_driver_clock_and_watchdog
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robot_driver_clock_test.sh $<TARGET_FILE:avf-robot-driver>
           $<TARGET_FILE:driver_responder> $<TARGET_FILE:avf-vfctl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(robot_driver_clock_and_watchdog PROPERTIES LABELS wiring TIMEOUT 240
-  ENVIRONMENT "AVF_DOMAIN_ID=150")
+  ENVIRONMENT "AVF_DOMAIN_ID=50")
 # The watchdog in lockstep: a SIGKILLed responder makes the driver SAFE after exactly
 # missed_ticks_to_safe ticks within a second of wall clock; a new one makes it ACTIVE again.
 add_test(NAME robot_driver_lockstep_watchdog
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robot_driver_lockstep_watchdog_test.sh $<TARGET_FILE:avf-robot-driver>
           $<TARGET_FILE:driver_responder> ${PROJECT_SOURCE_DIR})
 set_tests_properties(robot_driver_lockstep_watchdog PROPERTIES LABELS wiring TIMEOUT 180
-  ENVIRONMENT "AVF_DOMAIN_ID=155")
+  ENVIRONMENT "AVF_DOMAIN_ID=55")
 # The same with the simulated lab's 1 s lockstep wait, for a SIGKILL and for a SIGSTOP:
 # the responder's writer liveliness (0.3 s lease) ends the wait, so SAFE comes within
 # 0.8 s of wall clock (0.53 s measured), before a SIGCONT or, mostly, a supervisor's
@@ -106,9 +106,9 @@ foreach(signal KILL STOP)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/robot_driver_lockstep_watchdog_test.sh $<TARGET_FILE:avf-robot-driver>
             $<TARGET_FILE:driver_responder> ${PROJECT_SOURCE_DIR})
   if(signal STREQUAL KILL)
-    set(domain 163)
+    set(domain 63)
   else()
-    set(domain 164)
+    set(domain 64)
   endif()
   set_tests_properties(robot_driver_lockstep_watchdog_lab_${lower} PROPERTIES LABELS wiring TIMEOUT 180
     ENVIRONMENT "AVF_DOMAIN_ID=${domain};LOCKSTEP_TIMEOUT_S=1.0;LOCKSTEP_GONE_WAIT_S=0.010;WALL_LIMIT_S=0.8;FAULT_SIGNAL=${signal}")
@@ -120,7 +120,7 @@ add_test(NAME config_check_robot_driver
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/config_check_test.sh $<TARGET_FILE:avf-robot-driver>
           $<TARGET_FILE:avf-vfctl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(config_check_robot_driver PROPERTIES LABELS wiring TIMEOUT 180
-  ENVIRONMENT "AVF_DOMAIN_ID=161;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
+  ENVIRONMENT "AVF_DOMAIN_ID=61;FASTDDS_DEFAULT_PROFILES_FILE=${_qos}")
 
 # The same for every other service: the directories and files their configurations name
 # (path library, default task, session directory, task files, EMG replay, calibration and
@@ -135,12 +135,12 @@ set_tests_properties(config_check_services PROPERTIES LABELS wiring TIMEOUT 300)
 add_test(NAME path_server_wiring
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/path_server_wiring_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
           ${PROJECT_SOURCE_DIR})
-set_tests_properties(path_server_wiring PROPERTIES LABELS wiring TIMEOUT 300 ENVIRONMENT "AVF_DOMAIN_ID=152")
+set_tests_properties(path_server_wiring PROPERTIES LABELS wiring TIMEOUT 300 ENVIRONMENT "AVF_DOMAIN_ID=52")
 # vfctl path import of real path files (~200 KB, ~2 MB) over DDS into path-server.
 add_test(NAME path_import_wiring
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/path_import_wiring_test.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
           ${PROJECT_SOURCE_DIR})
-set_tests_properties(path_import_wiring PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=157")
+set_tests_properties(path_import_wiring PROPERTIES LABELS wiring TIMEOUT 120 ENVIRONMENT "AVF_DOMAIN_ID=57")
 
 # vfctl's offline commands (no DDS): path fit and fixture replay on files.
 add_test(NAME vfctl_offline_fit_and_replay
@@ -154,7 +154,7 @@ add_subdirectory(external)
 # experiment-logger: refusals with reasons, the force budget, revisions, a restart.
 add_test(NAME vfctl_commands_acknowledged
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vfctl_commands_test.sh $<TARGET_FILE_DIR:avf-vfctl> ${PROJECT_SOURCE_DIR})
-set_tests_properties(vfctl_commands_acknowledged PROPERTIES LABELS wiring TIMEOUT 240 ENVIRONMENT "AVF_DOMAIN_ID=167")
+set_tests_properties(vfctl_commands_acknowledged PROPERTIES LABELS wiring TIMEOUT 240 ENVIRONMENT "AVF_DOMAIN_ID=67")
 
 # The EMG MVC calibration when sim-operator cannot have heard vfctl's command (issue 15):
 # intent-estimator's latched prompt makes the simulated surgeon contract for its window.
@@ -163,7 +163,7 @@ add_executable(robot_state_clock robot_state_clock.cpp)
 target_link_libraries(robot_state_clock PRIVATE avf_dds avf_warnings)
 add_test(NAME emg_calibration_prompt
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/emg_calibration_prompt_test.sh $<TARGET_FILE_DIR:avf-vfctl> ${PROJECT_SOURCE_DIR})
-set_tests_properties(emg_calibration_prompt PROPERTIES LABELS wiring TIMEOUT 180 ENVIRONMENT "AVF_DOMAIN_ID=190")
+set_tests_properties(emg_calibration_prompt PROPERTIES LABELS wiring TIMEOUT 180 ENVIRONMENT "AVF_DOMAIN_ID=90")
 
 # DDS Security (docs/security.md): a program without a certificate, with another lab's
 # CA, with an expired certificate or with an identity not entitled to the topic cannot
@@ -174,4 +174,4 @@ target_link_libraries(dds_probe PRIVATE avf_dds nlohmann_json::nlohmann_json avf
 add_test(NAME dds_security
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds_security_test.sh $<TARGET_FILE:avf-robot-driver> $<TARGET_FILE:avf-vfctl>
           $<TARGET_FILE:dds_probe> ${PROJECT_SOURCE_DIR})
-set_tests_properties(dds_security PROPERTIES LABELS wiring TIMEOUT 240 ENVIRONMENT "AVF_DOMAIN_ID=197")
+set_tests_properties(dds_security PROPERTIES LABELS wiring TIMEOUT 240 ENVIRONMENT "AVF_DOMAIN_ID=97")

@@ -11,7 +11,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 export FASTDDS_DEFAULT_PROFILES_FILE=$src/configs/qos/avf_qos.xml
-export AVF_DOMAIN_ID=162  # a start that is not refused joins this domain until the timeout
+export AVF_DOMAIN_ID=62  # a start that is not refused joins this domain until the timeout
 passed=0
 
 # shellcheck source=config_check_lib.sh

@@ -127,7 +127,7 @@ check() {  # check NAME LINE EXPECT(obeyed|ignored)
   fi
 }
 
-export AVF_DOMAIN_ID=${AVF_DOMAIN_ID:-197}
+export AVF_DOMAIN_ID=${AVF_DOMAIN_ID:-97}
 line=$(case_run control none) || fail "control: $line"
 check "0 control (no security anywhere)" "$line" obeyed
 line=$(case_run nocert lab) || fail "$line"

@@ -6,7 +6,7 @@
 # usage: supervisor_integration_test.sh SUPERVISOR VFCTL BIN_DIR SOURCE_DIR
 set -u
 supervisor=$1 vfctl=$2 bin_dir=$3 src=$4
-export AVF_DOMAIN_ID=${AVF_DOMAIN_ID:-140}
+export AVF_DOMAIN_ID=${AVF_DOMAIN_ID:-40}
 export FASTDDS_DEFAULT_PROFILES_FILE=$src/configs/qos/avf_qos.xml
 tmp=$(mktemp -d)
 sup=""

@@ -18,6 +18,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "avf/dds/ports.hpp"
 #include "avf/dds/security.hpp"
 #include "avf/dds/topics.hpp"
 
@@ -295,6 +296,15 @@ Participant::Participant(const ParticipantOptions& o) : domain_id_(o.domain_id) 
     std::string text = "cannot create a DDS participant on domain " + std::to_string(o.domain_id);
     if (o.security.enabled) text += " with DDS Security as '" + o.security.identity + "' from " + o.security.dir.string();
     throw DdsError(text + (why.empty() ? "" : ": " + why));
+  }
+  // Fast DDS says nothing when another program's socket keeps it from binding the
+  // domain's discovery port: the process would run hearing nobody (ports.hpp).
+  const bool client = builtin.discovery_config.discoveryProtocol == eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+  const int discovery_port = static_cast<int>(qos.wire_protocol().port.getMulticastPort(static_cast<std::uint32_t>(o.domain_id)));
+  if (std::string held = client ? std::string() : udp_port_unshareable(discovery_port); !held.empty()) {
+    factory->delete_participant(participant_);
+    throw DdsError("cannot discover anyone on DDS domain " + std::to_string(o.domain_id) + " (discovery port " +
+                   std::to_string(discovery_port) + "): " + held + "; stop that program, or use another domain");
   }
   secure_ = o.security.enabled;
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);

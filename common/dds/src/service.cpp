@@ -1,4 +1,5 @@
 #include "avf/dds/service.hpp"
+#include "avf/dds/ports.hpp"
 
 #include <pthread.h>
 #include <signal.h>
@@ -147,6 +148,9 @@ ServiceContext::ServiceContext(std::string name, const CommonParams& common)
   // handshake stalled shows as one peer missing on both sides, docs/security.md).
   std::atomic<std::int64_t>* peers = &counter("dds_peers");
   po.on_peers_changed = [peers](std::size_t n) { peers->store(static_cast<std::int64_t>(n), std::memory_order_relaxed); };
+  if (const std::string warning = dds::ephemeral_port_warning(po.domain_id, dds::domain_ports(po.domain_id));
+      !warning.empty())
+    log_->warn("{}", warning);
   participant_ = std::make_unique<dds::Participant>(po);
   heartbeat_writer_ = std::make_unique<dds::Writer<msg::Heartbeat>>(*participant_);
   diagnostic_writer_ = std::make_unique<dds::Writer<msg::Diagnostic>>(*participant_);

@@ -23,7 +23,7 @@ listener=$2
 driver_config=$3
 qos_xml=$4
 
-domain=57            # this test's own domain
+domain=39            # this test's own domain (docs/testing.md)
 listen_seconds=5
 min_heartbeats=3     # Heartbeat is 1 Hz; discovery takes up to ~1 s of the 5
 min_states=1000      # RobotState is 1 kHz
