@@ -166,20 +166,17 @@
     <!-- telemetry: FixtureState, heartbeats, diagnostics, device status. The control
          loop never blocks on it (keep-last, so write() never waits for readers);
          reliable with two seconds of history at 1 kHz so the logger loses no sample
-         under normal load. Synchronous: write() sends from the writing thread, which
-         for FixtureState is fixture-controller's fc-telemetry, not its loop. An
-         asynchronous writer hands the samples to a middleware thread instead and drops,
-         unrepaired, a sample it has not sent when 2000 newer ones were written: a burst
-         after fc-telemetry was descheduled can be that large. Measured with
-         tests/lab/bench_lab.sh, Task 1, one after the other: 4.49 and 4.47 x real
-         time, 363 and 358 us of the lab's CPU per tick (asynchronous, synchronous). -->
+         under normal load. Asynchronous: a middleware thread sends what fc-telemetry
+         wrote in its 10 ms batch together. (Synchronous sending was tried and measured
+         no faster, bench_lab Task 1: 4.49 / 4.47 x real time; the real-time soak of
+         that CI run had one SAFE entry no stall explained, so it was not kept.) -->
     <data_writer profile_name="telemetry">
       <times><heartbeatPeriod><sec>0</sec><nanosec>200000000</nanosec></heartbeatPeriod></times>
       <topic><historyQos><kind>KEEP_LAST</kind><depth>2000</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>0</nanosec></max_blocking_time></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
