@@ -67,8 +67,9 @@ if [ $sanitize -eq 1 ]; then
     # The CommandResponder tests join a DDS domain, and Fast DDS 2.9 itself deletes a
     # statistics reader through the wrong type when a DataReader is deleted
     # (new-delete-type-mismatch inside libfastrtps, 64 vs 56 bytes): they run in the plain
-    # ctest above, not here. The rest of avf_dds_tests (no DDS entities) runs here.
-    [ "$t" = avf_dds_tests ] && filter=(--gtest_filter=-CommandResponder.*)
+    # ctest above, not here; so does UdpPort.AParticipantWhoseDiscoveryPortIsHeldRefusesToStart
+    # (a participant, same mismatch). The rest of avf_dds_tests (no DDS entities) runs here.
+    [ "$t" = avf_dds_tests ] && filter=(--gtest_filter=-CommandResponder.*:UdpPort.AParticipant*)
     # urdfdom leaks the links of a URDF with a joint loop (a shared_ptr cycle), which
     # UrdfChain.ALoopOfJointsIsRefusedNamingTheLink parses on purpose: suppressed, as in
     # the fuzz runs.
