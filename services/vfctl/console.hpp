@@ -34,8 +34,13 @@ class Console {
         discovery_server_(std::move(discovery_server)) {}
 
   int domain_id() const { return domain_id_; }
+  bool secure() const { return security_.enabled; }
   // Joins the domain on first use (offline commands never do). Throws dds::DdsError.
   dds::Participant& participant();
+  // Leaves the domain; the next participant() joins again as a new participant (a new
+  // GUID, so every peer authenticates it afresh). Every endpoint on the old one must be
+  // gone.
+  void rejoin() { participant_.reset(); }
 
  private:
   int domain_id_;
@@ -80,11 +85,14 @@ bool known_topic(const std::string& command, const std::string& name);
 // Sends a SessionCommand (to its owner, dds::command_owner, unless a target is set) and
 // waits up to `timeout_s` for the CommandReply with its id, sending it again while none
 // has come; prints the reply. kExitOk if the reply says ok, kExitFailure if it refuses,
-// nothing reads commands, or no reply comes in time.
-int send_command(dds::Participant& participant, msg::SessionCommand cmd, double timeout_s = 10.0);
+// nothing reads commands, or no reply comes in time. With DDS Security, a console that
+// has not heard the addressed service's heartbeat 3 s after joining (a Fast DDS 2.9
+// handshake that stalled between the two, docs/security.md) joins again as a new
+// participant, up to twice, and sends the same command id (answered once).
+int send_command(Console& console, msg::SessionCommand cmd, double timeout_s = 10.0);
 // The same for a fixture parameter request (FixtureParameters with a request_id, chosen
 // here if 0): fixture-controller answers it, applied or refused with the reason.
-int send_parameters(dds::Participant& participant, msg::FixtureParameters set, double timeout_s = 10.0);
+int send_parameters(Console& console, msg::FixtureParameters set, double timeout_s = 10.0);
 // A correlation id for a command or request: the time, with the pid in the top bits.
 std::uint64_t new_request_id();
 

@@ -109,9 +109,9 @@ int run_pub(Console& console, const PubOptions& o) {
     }
     // Commands and parameter requests wait for their answer, not just for delivery.
     if constexpr (std::is_same_v<T, msg::SessionCommand>) {
-      rc = send_command(console.participant(), sample, o.timeout_s);
+      rc = send_command(console, sample, o.timeout_s);
     } else if constexpr (std::is_same_v<T, msg::FixtureParameters>) {
-      rc = send_parameters(console.participant(), sample, o.timeout_s);
+      rc = send_parameters(console, sample, o.timeout_s);
     } else {
       rc = publish_sample(console, o, sample);
     }

@@ -23,7 +23,7 @@ int run_calibrate(Console& console, const CalibrateOptions& o) {
             << " s: intent-estimator prompts the subject (avf/calibration) and opens the window after its lead-in "
                "(intent.calibration.settle_s)...\n";
   // The reply comes once the window closed: its length, the lead-in (at most 10 s) and a margin.
-  return send_command(console.participant(), c, o.seconds + 10.0 + 15.0);
+  return send_command(console, c, o.seconds + 10.0 + 15.0);
 }
 
 // A calibration recording lasts (0, 120] s: longer tires the subject (MVC) for nothing.

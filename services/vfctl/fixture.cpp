@@ -84,7 +84,7 @@ int run_set(Console& console, const SetOptions& o) {
   if (shape) p.shape = *shape;
   msg::FixtureParameters request;
   dds::params_to_msg(p, current->revision() + 1, request);
-  return send_parameters(console.participant(), request, o.timeout_s);
+  return send_parameters(console, request, o.timeout_s);
 }
 
 }  // namespace
@@ -99,7 +99,7 @@ void add_fixture(CLI::App& app, Command& chosen) {
         c.kind(msg::COMMAND_FIXTURE_ENABLE);
         c.target("fixture-controller");
         c.value(enable);
-        return send_command(console.participant(), c);
+        return send_command(console, c);
       };
     });
   };
@@ -120,7 +120,7 @@ void add_fixture(CLI::App& app, Command& chosen) {
         chosen = [](Console& console) {
           msg::SessionCommand c;
           c.kind(msg::COMMAND_PARAMETERS_RESET);
-          return send_command(console.participant(), c);
+          return send_command(console, c);
         };
       });
 
@@ -152,7 +152,7 @@ void add_fixture(CLI::App& app, Command& chosen) {
       msg::SessionCommand c;
       c.kind(msg::COMMAND_SIM_RESET_ROBOT);
       c.target("robot-driver");
-      return send_command(console.participant(), c);
+      return send_command(console, c);
     };
   });
 }

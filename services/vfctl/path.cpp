@@ -94,7 +94,7 @@ int run_import(Console& console, const std::string& file) {
     std::cerr << "vfctl path import: " << e.what() << "; nothing was sent\n";
     return kExitFailure;
   }
-  return send_command(console.participant(), to_path_server(msg::COMMAND_PATH_IMPORT, text), 30.0);
+  return send_command(console, to_path_server(msg::COMMAND_PATH_IMPORT, text), 30.0);
 }
 
 struct RecordOptions {
@@ -127,7 +127,7 @@ void add_path(CLI::App& app, Command& chosen) {
     sub->add_option("ID", *id, "path id (vfctl path list)")->required();
     const msg::CommandKind k = kind;
     on_chosen(sub, chosen, id, [k](Console& console, const std::string& path_id) {
-      return send_command(console.participant(), to_path_server(k, path_id));
+      return send_command(console, to_path_server(k, path_id));
     });
   }
 
@@ -142,7 +142,7 @@ void add_path(CLI::App& app, Command& chosen) {
   record->add_option("--name", rec->name, "name of the recorded path");
   on_chosen(record, chosen, rec, [](Console& console, const RecordOptions& r) {
     const auto kind = r.action == "start" ? msg::COMMAND_PATH_RECORD_START : msg::COMMAND_PATH_RECORD_STOP;
-    return send_command(console.participant(), to_path_server(kind, r.name), 30.0);
+    return send_command(console, to_path_server(kind, r.name), 30.0);
   });
 
   auto fit = std::make_shared<PathFitOptions>();

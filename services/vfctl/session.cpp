@@ -58,51 +58,68 @@ std::string progress_line(const std::map<std::string, msg::Heartbeat>& last, dou
 // running. One participant for the whole wait, so a script that watches a trial does not
 // join the domain again every few seconds (each join is discovery work for every process).
 int run_trial_wait(Console& console, const TrialWaitOptions& o) {
-  auto& participant = console.participant();
-  std::mutex m;
-  std::condition_variable cv;
-  std::optional<bool> active;  // of the newest SessionState
-  std::map<std::string, msg::Heartbeat> last;
-  dds::Reader<msg::SessionState> state_reader(participant, [&](const msg::SessionState& s, const auto&) {
-    std::lock_guard lock(m);
-    active = s.trial_active();
-    cv.notify_all();
-  });
-  std::optional<dds::Reader<msg::Heartbeat>> heartbeat_reader;
-  if (o.progress_s > 0) {
-    heartbeat_reader.emplace(participant, [&](const msg::Heartbeat& hb, const auto&) {
-      std::lock_guard lock(m);
-      last[hb.name().to_string()] = hb;
-    });
-  }
-  const auto start = std::chrono::steady_clock::now();
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
   const auto deadline = start + std::chrono::duration<double>(o.timeout_s);
   // The latched state arrives within discovery; without one nobody runs trials.
   constexpr double kNoStateS = 10.0;
   const auto no_state = start + std::chrono::duration<double>(std::min(kNoStateS, o.timeout_s));
+  // Secured, a participant that has no state 3 s after joining may be one whose DDS
+  // Security handshake with experiment-logger stalled (docs/security.md): it joins again,
+  // at most twice.
+  const std::chrono::duration<double> kRejoinAfter{3.0};
+  constexpr int kJoinAgain = -1;
   auto next_line = start + std::chrono::duration<double>(o.progress_s);
-  std::unique_lock lock(m);
-  for (;;) {
-    auto until = active.has_value() ? deadline : no_state;
-    if (o.progress_s > 0) until = std::min(until, next_line);
-    cv.wait_until(lock, until, [&] { return active.has_value() && !*active; });
-    if (active.has_value() && !*active) return kExitOk;
-    const auto now = std::chrono::steady_clock::now();
-    if (!active.has_value() && now >= no_state) {
-      std::cerr << "vfctl trial wait: no SessionState from experiment-logger within " << kNoStateS
-                << " s on domain " << participant.domain_id() << "\n";
-      return kExitFailure;
+  auto wait_on = [&](dds::Participant& participant, bool may_rejoin) -> int {
+    const auto joined = Clock::now();
+    std::mutex m;
+    std::condition_variable cv;
+    std::optional<bool> active;  // of the newest SessionState
+    std::map<std::string, msg::Heartbeat> last;
+    dds::Reader<msg::SessionState> state_reader(participant, [&](const msg::SessionState& s, const auto&) {
+      std::lock_guard lock(m);
+      active = s.trial_active();
+      cv.notify_all();
+    });
+    std::optional<dds::Reader<msg::Heartbeat>> heartbeat_reader;
+    if (o.progress_s > 0) {
+      heartbeat_reader.emplace(participant, [&](const msg::Heartbeat& hb, const auto&) {
+        std::lock_guard lock(m);
+        last[hb.name().to_string()] = hb;
+      });
     }
-    if (now >= deadline) {
-      std::cerr << "vfctl trial wait: the trial still runs after " << o.timeout_s << " s\n";
-      return kExitFailure;
+    std::unique_lock lock(m);
+    for (;;) {
+      auto until = active.has_value() ? deadline : no_state;
+      if (!active.has_value() && may_rejoin) until = std::min(until, joined + kRejoinAfter);
+      if (o.progress_s > 0) until = std::min(until, next_line);
+      cv.wait_until(lock, until, [&] { return active.has_value() && !*active; });
+      if (active.has_value() && !*active) return kExitOk;
+      const auto now = Clock::now();
+      if (!active.has_value() && now >= no_state) {
+        std::cerr << "vfctl trial wait: no SessionState from experiment-logger within " << kNoStateS
+                  << " s on domain " << participant.domain_id() << "\n";
+        return kExitFailure;
+      }
+      if (now >= deadline) {
+        std::cerr << "vfctl trial wait: the trial still runs after " << o.timeout_s << " s\n";
+        return kExitFailure;
+      }
+      if (!active.has_value() && may_rejoin && now >= joined + kRejoinAfter) return kJoinAgain;
+      if (o.progress_s > 0 && now >= next_line) {
+        const double elapsed = std::chrono::duration<double>(now - start).count();
+        const std::string line = progress_line(last, elapsed);
+        std::cout << (line.empty() ? "waiting for the heartbeats" : line) << std::endl;
+        while (next_line <= now) next_line += std::chrono::duration<double>(o.progress_s);
+      }
     }
-    if (o.progress_s > 0 && now >= next_line) {
-      const double elapsed = std::chrono::duration<double>(now - start).count();
-      const std::string line = progress_line(last, elapsed);
-      std::cout << (line.empty() ? "waiting for the heartbeats" : line) << std::endl;
-      while (next_line <= now) next_line += std::chrono::duration<double>(o.progress_s);
-    }
+  };
+  for (int join = 1;; ++join) {
+    const int rc = wait_on(console.participant(), console.secure() && join < 3);
+    if (rc != kJoinAgain) return rc;
+    std::cerr << "vfctl trial wait: no SessionState 3 s after joining; joining the domain again (DDS Security"
+                 " handshakes of Fast DDS 2.9 can stall, docs/security.md)\n";
+    console.rejoin();
   }
 }
 
@@ -117,10 +134,10 @@ void add_session(CLI::App& app, Command& chosen) {
   on_chosen(start, chosen, id, [](Console& console, const std::string& session_id) {
     auto c = to_logger(msg::COMMAND_SESSION_START);
     c.text(session_id);
-    return send_command(console.participant(), c);
+    return send_command(console, c);
   });
   session->add_subcommand("stop", "Closes the session")->callback([&chosen] {
-    chosen = [](Console& console) { return send_command(console.participant(), to_logger(msg::COMMAND_SESSION_STOP)); };
+    chosen = [](Console& console) { return send_command(console, to_logger(msg::COMMAND_SESSION_STOP)); };
   });
 
   auto* trial = app.add_subcommand("trial", "Starts or stops a trial; the stop replies with its metrics");
@@ -145,7 +162,7 @@ void add_session(CLI::App& app, Command& chosen) {
     c.subject(o.subject);
     c.task(static_cast<std::uint32_t>(o.task[0] - '0'));
     c.condition(o.condition == "vf" ? msg::CONDITION_VF : msg::CONDITION_FREE);
-    return send_command(console.participant(), c);
+    return send_command(console, c);
   });
 
   auto outcome = std::make_shared<std::string>("completed");
@@ -156,7 +173,7 @@ void add_session(CLI::App& app, Command& chosen) {
   on_chosen(trial_stop, chosen, outcome, [](Console& console, const std::string& how) {
     auto c = to_logger(msg::COMMAND_TRIAL_STOP);
     c.text(how);
-    return send_command(console.participant(), c, 60.0);  // the metrics are computed before the reply
+    return send_command(console, c, 60.0);  // the metrics are computed before the reply
   });
 
   auto w = std::make_shared<TrialWaitOptions>();

@@ -6,6 +6,7 @@
 //        dds_probe publish emg_frame|session_command --seconds S [--rate HZ] [--domain D] [security...]
 //        dds_probe count emg_frame|session_command --seconds S [--domain D] [security...]
 //        dds_probe datasharing emg_frame|robot_state --seconds S [--domain D] [security...]
+//        dds_probe join --seconds S [--domain D] [security...]
 //
 // answer: reads RobotState and answers every state with a FixtureCommand of its seq that
 //   pushes N newtons along x, engaged (the fault the issue found: a stray controller);
@@ -14,12 +15,15 @@
 //   lost_samples, kTextMarker in a SessionCommand's subject and text) at HZ (default 200),
 //   for a capture of the wire to look for.
 // count: reads the topic and counts the samples with the marker (that delivery works).
+// join: joins and stays for S seconds, no endpoint (discovery and authentication: "peers").
 // datasharing: creates a writer on the topic with its profile's QoS but data sharing ON
 //   (Fast DDS's zero-copy delivery between processes of one host): "writer" says whether
 //   the middleware allows it under this participant's protection of the topic.
 //
 // The JSON: "participant", "writer", "reader": "created" or the error; "states_seen",
-// "written", "received", "max_matched" (the most readers or writers matched at once).
+// "written", "received", "max_matched" (the most readers or writers matched at once),
+// "peers" (the most remote participants discovered at once; with security: authenticated)
+// and "last_peer_ms" (when that count was first reached, from the participant's creation).
 // --participant-profile NAME takes the participant's QoS (its transports) from that profile
 // of the profiles file (default avf_participant); --peers A,B and --discovery-server IP:PORT
 // as dds.peers and dds.discovery_server.
@@ -47,7 +51,7 @@ constexpr const char* kTextMarker = "AVF-PLAINTEXT-MARKER-S07";
 
 int usage(const std::string& why) {
   std::cerr << "dds_probe: " << why
-            << "\nusage: dds_probe answer|publish TOPIC|count TOPIC --seconds S [--fve N] [--rate HZ] [--domain D]"
+            << "\nusage: dds_probe answer|join|publish TOPIC|count TOPIC --seconds S [--fve N] [--rate HZ] [--domain D]"
                " [--security-dir DIR --identity NAME]\n";
   return 2;
 }
@@ -79,7 +83,7 @@ int main(int argc, char** argv) {
                               : topic != "emg_frame" && topic != "session_command")
       return usage("topic is emg_frame or session_command (datasharing: emg_frame or robot_state)");
     first = 3;
-  } else if (mode != "answer") {
+  } else if (mode != "answer" && mode != "join") {
     return usage("unknown mode '" + mode + "'");
   }
   double seconds = 3, fve = 4, rate = 200;
@@ -113,6 +117,19 @@ int main(int argc, char** argv) {
   out["mode"] = mode;
   out["secure"] = po.security.enabled;
   out["identity"] = po.security.identity;
+  // The most remote participants discovered (with security: authenticated) at once, and
+  // when that count was first reached: how a stalled handshake shows (one peer fewer than
+  // the participants that were started). The most, because peers that stop before this
+  // probe does are forgotten again.
+  std::atomic<std::size_t> peers{0};
+  std::atomic<std::int64_t> last_peer_ms{-1};
+  const auto started = Clock::now();
+  po.on_peers_changed = [&](std::size_t n) {
+    if (n > peers.load()) {
+      peers.store(n);
+      last_peer_ms.store(std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - started).count());
+    }
+  };
   std::unique_ptr<avf::dds::Participant> participant;
   out["participant"] = attempt([&] { participant = std::make_unique<avf::dds::Participant>(po); });
   if (!participant) {
@@ -122,7 +139,9 @@ int main(int argc, char** argv) {
   const auto end = Clock::now() + std::chrono::duration<double>(seconds);
   std::size_t max_matched = 0;
 
-  if (mode == "answer") {
+  if (mode == "join") {
+    std::this_thread::sleep_until(end);
+  } else if (mode == "answer") {
     std::unique_ptr<avf::dds::Writer<avf::msg::FixtureCommand>> writer;
     out["writer"] = attempt([&] { writer = std::make_unique<avf::dds::Writer<avf::msg::FixtureCommand>>(*participant); });
     std::atomic<std::uint64_t> states{0}, written{0};
@@ -222,6 +241,8 @@ int main(int argc, char** argv) {
     out["with_marker"] = with_marker.load();
   }
   out["max_matched"] = max_matched;
+  out["peers"] = peers.load();
+  out["last_peer_ms"] = last_peer_ms.load();
   std::cout << out.dump() << std::endl;
   return 0;
 }
