@@ -11,7 +11,10 @@
 // this process's monotonic clock: it includes the DDS hops drive -> bridge -> estimator
 // -> here and the bridge's 5 ms poll and 10 ms frames.
 //
-//   bench_emg_latency [--bin DIR] [--qos FILE] [--domain N] [--steps N] [--level X]
+//   bench_emg_latency [--bin DIR] [--qos FILE] [--domain N] [--steps N] [--level X] [--emg-netns NS]
+//
+// --emg-netns NS starts both services in network namespace NS (`ip netns exec`, root):
+// with this process in another one, the drive and the activation cross a network.
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -44,18 +47,21 @@ std::int64_t now_ns() {
       .count();
 }
 
-pid_t spawn(const fs::path& exe, const fs::path& config, int domain, const fs::path& log) {
+// The services run in network namespace `netns` when it is not empty (`ip netns exec`:
+// another emulated host, tests/lab/multihost_test.sh latency).
+pid_t spawn(const fs::path& exe, const fs::path& config, int domain, const fs::path& log, const std::string& netns) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   const std::string d = std::to_string(domain);
   std::vector<std::string> args{exe.string(), "--config", config.string(), "--domain", d};
+  if (!netns.empty()) args.insert(args.begin(), {"/usr/bin/ip", "netns", "exec", netns});
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid = -1;
-  if (posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ) != 0) {
+  if (posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ) != 0) {
     std::fprintf(stderr, "cannot start %s\n", exe.c_str());
     std::exit(1);
   }
@@ -93,6 +99,7 @@ int bench_main(int argc, char** argv) {
                                                               : AVF_QOS_FILE;
   int domain = 45, steps = 9;
   double level = 0.6;
+  std::string emg_netns;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--bin") bin = v;
@@ -100,8 +107,11 @@ int bench_main(int argc, char** argv) {
     else if (a == "--domain") domain = std::stoi(v);
     else if (a == "--steps") steps = std::stoi(v);
     else if (a == "--level") level = std::stod(v);
+    else if (a == "--emg-netns") emg_netns = v;
     else {
-      std::fprintf(stderr, "usage: bench_emg_latency [--bin DIR] [--qos FILE] [--domain N] [--steps N] [--level X]\n");
+      std::fprintf(stderr,
+                   "usage: bench_emg_latency [--bin DIR] [--qos FILE] [--domain N] [--steps N] [--level X]"
+                   " [--emg-netns NS]\n");
       return 2;
     }
   }
@@ -166,14 +176,14 @@ int bench_main(int argc, char** argv) {
     return false;
   };
 
-  const pid_t bridge = spawn(bin / "avf-myo-bridge", tmp / "myo.json", domain, tmp / "myo.log");
+  const pid_t bridge = spawn(bin / "avf-myo-bridge", tmp / "myo.json", domain, tmp / "myo.log", emg_netns);
   std::vector<double> results[2];
   for (int c = 0; c < 2; ++c) {
     const fs::path cfg = tmp / ("intent" + std::to_string(c) + ".json");
     std::ofstream(cfg) << "{\"intent\": {\"processing\": {" << configs[c].processing
                        << ", \"threshold_open\": 0.3, \"threshold_close\": 0.3},"
                        << " \"calibration\": {\"file\": \"" << (tmp / "calibration.json").string() << "\"}}}\n";
-    const pid_t estimator = spawn(bin / "avf-intent-estimator", cfg, domain, tmp / ("intent" + std::to_string(c) + ".log"));
+    const pid_t estimator = spawn(bin / "avf-intent-estimator", cfg, domain, tmp / ("intent" + std::to_string(c) + ".log"), emg_netns);
     activations = 0;
     if (!hold(0.0, [&] { return activations.load() > 50 && calibrated.load(); }, 30)) {
       std::fprintf(stderr, "no calibrated activation from the estimator (logs in %s)\n", tmp.c_str());

@@ -16,8 +16,10 @@
 # missing sample; the activation opened the clutch and the fixture widened and engaged
 # again (the EMG crossed hosts twice: muscle drive robot PC -> EMG PC, activation
 # EMG PC -> robot PC); and, with multicast off, that no multicast frame crossed the bridge.
+#   latency              by hand, a benchmark: the clutch's latency and the control round
+#                        trip, one host against three (run_latency below).
 # Needs root (ip netns). Run by hand: tests/lab/multihost_test.sh build . [SETTING...]
-# usage: multihost_test.sh BUILD_DIR SOURCE_DIR [multicast|multicast-secure|peers-secure|discovery-server]...
+# usage: multihost_test.sh BUILD_DIR SOURCE_DIR [multicast|multicast-secure|peers-secure|discovery-server|latency]...
 set -u
 build=$1 src=$2
 shift 2
@@ -210,8 +212,60 @@ PY
   echo "$setting: PASS ($wall s for the trial)"
 }
 
+# --- latency (by hand: a benchmark, not a test) ----------------------------------------
+# What the hosts cost the two loops that cross or stay, interleaved one host / three hosts:
+#  - the clutch: bench_emg_latency (a muscle-drive step to the first Activation with the
+#    clutch open) in the robot PC, with myo-bridge and intent-estimator in the robot PC
+#    (one host) or in the EMG PC (--emg-netns: the drive and the activation cross the
+#    bridge);
+#  - the control round trip: bench_control_roundtrip.sh (RobotState -> FixtureCommand at
+#    1 kHz, raw echo and the real fixture-controller) in the robot PC: alone, with an
+#    experiment-logger reading the control topics in the robot PC (one host), and with it
+#    in the lab PC (across the bridge). The namespaces share this machine's two cores, so
+#    the logger's CPU competes in both; the difference between the two is the network.
+# Prints each run's figures; asserts only that every run gave them.
+run_latency() {
+  local run=$tmp/latency ldomain=$((domain - 3)) r
+  mkdir -p "$run"
+  multicast on
+  echo "{\"log\": {\"level\": \"warn\"}, \"logger\": {\"database_dir\": \"$run/sessions\", \"tasks_dir\": \"$src/configs/tasks\"}}" \
+    > "$run/logger.json"
+  for r in 1 2; do
+    echo "-- round $r: clutch latency, one host (robot PC)"
+    ip netns exec $ns_r env FASTDDS_DEFAULT_PROFILES_FILE="$src/configs/qos/avf_qos.xml" \
+      "$bin/bench_emg_latency" --domain $ldomain --steps "${LATENCY_STEPS:-5}" > "$run/emg-one-$r.txt" 2>&1 ||
+      { cat "$run/emg-one-$r.txt"; fail "bench_emg_latency on one host"; }
+    sed -n '2,5p' "$run/emg-one-$r.txt"
+    echo "-- round $r: clutch latency, robot PC -> EMG PC -> robot PC"
+    ip netns exec $ns_r env FASTDDS_DEFAULT_PROFILES_FILE="$src/configs/qos/avf_qos.xml" \
+      "$bin/bench_emg_latency" --domain $ldomain --steps "${LATENCY_STEPS:-5}" --emg-netns $ns_e > "$run/emg-two-$r.txt" 2>&1 ||
+      { cat "$run/emg-two-$r.txt"; fail "bench_emg_latency across hosts"; }
+    sed -n '2,5p' "$run/emg-two-$r.txt"
+    echo "-- round $r: control round trip in the robot PC, nothing else on the domain"
+    ip netns exec $ns_r "$src/tests/fixture/bench_control_roundtrip.sh" --build-dir "$build" --domain $ldomain \
+      --unpinned-only --rounds 1 --seconds "${LATENCY_SECONDS:-8}" > "$run/rt-alone-$r.txt" 2>&1 ||
+      { cat "$run/rt-alone-$r.txt"; fail "bench_control_roundtrip alone"; }
+    grep -E "^unpinned" "$run/rt-alone-$r.txt"
+    local where lns lpid
+    for where in robot lab; do
+      if [ $where = robot ]; then lns=$ns_r; else lns=$ns_l; fi
+      echo "-- round $r: control round trip in the robot PC, an experiment-logger reading it in the $where PC"
+      ip netns exec $lns env AVF_DOMAIN_ID=$ldomain FASTDDS_DEFAULT_PROFILES_FILE="$src/configs/qos/avf_qos.xml" \
+        "$bin/avf-experiment-logger" --config "$run/logger.json" > "$run/logger-$where-$r.log" 2>&1 &
+      lpid=$!
+      sups=("$lpid")
+      sleep 2
+      ip netns exec $ns_r "$src/tests/fixture/bench_control_roundtrip.sh" --build-dir "$build" --domain $ldomain \
+        --unpinned-only --rounds 1 --seconds "${LATENCY_SECONDS:-8}" > "$run/rt-$where-$r.txt" 2>&1 ||
+        { cat "$run/rt-$where-$r.txt"; fail "bench_control_roundtrip with the logger in the $where PC"; }
+      grep -E "^unpinned" "$run/rt-$where-$r.txt"
+      kill -TERM "$lpid"; wait "$lpid" 2> /dev/null; sups=()
+    done
+  done
+}
+
 for s in "${settings[@]}"; do
   echo "== $s"
-  run_setting "$s"
+  if [ "$s" = latency ]; then run_latency; else run_setting "$s"; fi
 done
 echo "PASS ($(( $(date +%s) - started )) s)"
