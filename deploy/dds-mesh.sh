@@ -6,7 +6,8 @@
 # running lab authenticates with all of them, so the fix is to restart one of the pair.
 # A participant can also stop authenticating newcomers altogether (seen once in 20-odd
 # secured start-ups): its process is running but no new vfctl hears its heartbeat; it is
-# restarted the same way.
+# restarted the same way. And a pair can be matched with no data flowing: a process whose
+# status says its input is stale with every peer present is restarted too.
 #
 # heal_dds_mesh VFCTL_FUNCTION PROCESSES EXPECTED_PEERS CONFIG_DIR LOG
 #   VFCTL_FUNCTION: a command that runs vfctl for this lab (domain, security, network);
@@ -16,22 +17,33 @@
 #   to find a silent one's pid. Up to three restarts; returns 1 if the mesh is still
 #   incomplete, with the reason in LOG.
 heal_dds_mesh() {
-  local vf=$1 all=$2 peers=$3 cfg=$4 log=$5 attempt victim pid
+  local vf=$1 all=$2 peers=$3 cfg=$4 log=$5 attempt victim pid stale
   for attempt in 1 2 3 4; do
+    victim=""
     if "$vf" status --expect "$all" --allow-degraded --expect-peers "$peers" --wait 8 > "$log" 2>&1; then
-      return 0
+      # Matched is not yet flowing: a process whose input stream is stale although every
+      # peer is there (intent-estimator "stream stale" while myo-bridge streams: seen
+      # once, and that run's EMG chain never worked) gets 3 s, then a restart.
+      stale=$(awk 'NR > 1 && /stale/ { print $1; exit }' "$log")
+      [ -n "$stale" ] || return 0
+      sleep 3
+      "$vf" status --expect "$all" --allow-degraded --wait 8 > "$log.stale" 2>&1 || true
+      victim=$(awk -v p="$stale" '$1 == p && /stale/ { print $1; exit }' "$log.stale")
+      [ -n "$victim" ] || return 0
+      [ "$attempt" -eq 4 ] && { cat "$log.stale" >> "$log"; break; }
     fi
     [ "$attempt" -eq 4 ] && break
     # The processes named short: a silent one first, then one of a pair; robot-driver only
     # if it is the only one (it owns the simulated robot).
-    victim=$({ grep -o 'vfctl status: no heartbeat from [a-z-]*' "$log" | awk '{print $6}'
-               grep -o 'vfctl status: [a-z-]* is matched' "$log" | awk '{print $3}'; } |
-             awk '$1 == "robot-driver" { driver = 1; next } { print; found = 1; exit } END { if (!found && driver) print "robot-driver" }' |
-             head -1)
+    [ -n "$victim" ] ||
+      victim=$({ grep -o 'vfctl status: no heartbeat from [a-z-]*' "$log" | awk '{print $6}'
+                 grep -o 'vfctl status: [a-z-]* is matched' "$log" | awk '{print $3}'; } |
+               awk '$1 == "robot-driver" { driver = 1; next } { print; found = 1; exit } END { if (!found && driver) print "robot-driver" }' |
+               head -1)
     [ -n "$victim" ] || return 1
     pid=$(pgrep -f "avf-$victim --config $cfg/" | head -1)
     [ -n "$pid" ] || return 1  # not running at all: not a mesh problem
-    echo "dds mesh: $victim (pid $pid) is missing a peer or unheard (a stalled handshake): restarting it" >&2
+    echo "dds mesh: $victim (pid $pid) is missing a peer, unheard or its input stale (a stalled handshake): restarting it" >&2
     kill -9 "$pid" 2> /dev/null || true
     sleep 1
     "$vf" status --expect "$all" --allow-degraded --wait 30 > /dev/null 2>&1 || true
