@@ -7,7 +7,8 @@
 # A participant can also stop authenticating newcomers altogether (seen once in 20-odd
 # secured start-ups): its process is running but no new vfctl hears its heartbeat; it is
 # restarted the same way. And a pair can be matched with no data flowing: a process whose
-# status says its input is stale with every peer present is restarted too.
+# status says its input is stale with every peer present is restarted too, and if that
+# does not help, the process that feeds it (intent-estimator: myo-bridge).
 #
 # heal_dds_mesh VFCTL_FUNCTION PROCESSES EXPECTED_PEERS CONFIG_DIR LOG
 #   VFCTL_FUNCTION: a command that runs vfctl for this lab (domain, security, network);
@@ -17,7 +18,7 @@
 #   to find a silent one's pid. Up to three restarts; returns 1 if the mesh is still
 #   incomplete, with the reason in LOG.
 heal_dds_mesh() {
-  local vf=$1 all=$2 peers=$3 cfg=$4 log=$5 attempt victim pid stale
+  local vf=$1 all=$2 peers=$3 cfg=$4 log=$5 attempt victim pid stale restarted_stale=""
   for attempt in 1 2 3 4; do
     victim=""
     if "$vf" status --expect "$all" --allow-degraded --expect-peers "$peers" --wait 8 > "$log" 2>&1; then
@@ -30,6 +31,15 @@ heal_dds_mesh() {
       "$vf" status --expect "$all" --allow-degraded --wait 8 > "$log.stale" 2>&1 || true
       victim=$(awk -v p="$stale" '$1 == p && /stale/ { print $1; exit }' "$log.stale")
       [ -n "$victim" ] || return 0
+      # Still stale after its own restart: the other end's writer serves no new reader
+      # (seen: myo-bridge streaming, intent-estimator restarted twice and still without a
+      # frame), so its producer goes next.
+      if [ "$victim" = "$restarted_stale" ]; then
+        case $victim in
+          intent-estimator) victim=myo-bridge ;;
+        esac
+      fi
+      restarted_stale=$victim
       [ "$attempt" -eq 4 ] && { cat "$log.stale" >> "$log"; break; }
     fi
     [ "$attempt" -eq 4 ] && break
