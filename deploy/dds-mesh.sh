@@ -28,8 +28,8 @@ heal_dds_mesh() {
       stale=$(awk 'NR > 1 && /stale/ { print $1; exit }' "$log")
       [ -n "$stale" ] || return 0
       sleep 3
-      "$vf" status --expect "$all" --allow-degraded --wait 8 > "$log.stale" 2>&1 || true
-      victim=$(awk -v p="$stale" '$1 == p && /stale/ { print $1; exit }' "$log.stale")
+      "$vf" status --expect "$all" --allow-degraded --wait 8 > "$log" 2>&1 || true
+      victim=$(awk -v p="$stale" '$1 == p && /stale/ { print $1; exit }' "$log")
       [ -n "$victim" ] || return 0
       # Still stale after its own restart: the other end's writer serves no new reader
       # (seen: myo-bridge streaming, intent-estimator restarted twice and still without a
@@ -40,7 +40,6 @@ heal_dds_mesh() {
         esac
       fi
       restarted_stale=$victim
-      [ "$attempt" -eq 4 ] && { cat "$log.stale" >> "$log"; break; }
     fi
     [ "$attempt" -eq 4 ] && break
     # The processes named short: a silent one first, then one of a pair; robot-driver only

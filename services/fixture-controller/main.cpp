@@ -45,10 +45,11 @@ struct ActivationBox {
 // 8 s of telemetry at 1 kHz (about 2 s in a 4x lockstep run) before a sample is dropped
 // (counted in telemetry_dropped; the logger records the gap). 512 (0.13 s at 4x) was too
 // few for a loaded 2-core CI machine: 94 FixtureStates of one trial lost while every
-// control topic arrived whole. About 2.5 MB, allocated once at start.
+// control topic arrived whole. 8192 x 360 B, about 3 MB, allocated once at start.
 using TelemetryQueue = fixture::TelemetryQueue<dds::FixtureTelemetry, 8192>;
-// fc-telemetry writes what has queued up every 10 ms (10 to 40 samples), so the loop
-// never waits for the middleware and the telemetry's wake-ups are one per 10 ms.
+// fc-telemetry writes what has queued up every 10 ms (10 to 40 samples): the asynchronous
+// writer then sends them together in a few datagrams, so experiment-logger wakes once
+// per batch instead of once per tick.
 constexpr auto kTelemetryPeriod = std::chrono::milliseconds(10);
 
 void run(ServiceContext& ctx, fixture::ControllerParams& p) {

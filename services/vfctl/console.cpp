@@ -82,21 +82,16 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr int kJoinAgain = -1;  // await_reply: no sign of the addressed service on this participant
-constexpr int kJoins = 3;       // participants a secured console tries before it gives up
-constexpr auto kHeardWithin = std::chrono::seconds(3);  // three of its 1 Hz heartbeats
-
 // Waits for the CommandReply to `id`, calling `send` at once and again after 0.25, 0.5, 1,
 // 1, ... s while none has come: a command lost to a late match or a dropped sample is
 // sent again, and the responder answers a repeat with its first reply without acting
 // twice (dds::CommandResponder). Prints the reply; the exit code says what it was.
-// `join_again`: with `service` named, returns kJoinAgain instead of waiting on when no
-// reply came and this participant has heard no heartbeat of `service` within
-// kHeardWithin of joining: the two are not talking (a stalled DDS Security handshake);
-// the command was sent, and the same id from a new participant is answered once.
+// `may_rejoin` (with `service` named): returns kJoinAgain instead of waiting on when no
+// reply came and this participant has heard no heartbeat of `service` kRejoinAfter after
+// joining: the two are not talking; the same id from a new participant is answered once.
 int await_reply(dds::Participant& participant, std::uint64_t id, const std::function<bool()>& send,
                 const std::function<std::size_t()>& matched, const std::string& who, double timeout_s,
-                Clock::time_point deadline, const std::string& service, bool join_again) {
+                Clock::time_point deadline, const std::string& service, bool may_rejoin) {
   std::mutex m;
   std::condition_variable cv;
   std::optional<msg::CommandReply> reply;
@@ -110,7 +105,7 @@ int await_reply(dds::Participant& participant, std::uint64_t id, const std::func
     }
   });
   std::optional<dds::Reader<msg::Heartbeat>> heartbeats;
-  if (join_again && !service.empty()) {
+  if (may_rejoin) {
     heartbeats.emplace(participant, [&](const msg::Heartbeat& hb, const auto&) {
       if (hb.name().to_string() == service) heard.store(true);
     });
@@ -136,36 +131,35 @@ int await_reply(dds::Participant& participant, std::uint64_t id, const std::func
     const auto until = std::min(deadline, Clock::now() + wait);
     cv.wait_until(lock, until, [&] { return reply.has_value(); });
     if (reply || Clock::now() >= deadline) break;
-    if (heartbeats && !heard.load() && Clock::now() - joined >= kHeardWithin) return kJoinAgain;
+    if (heartbeats && !heard.load() && Clock::now() - joined >= kRejoinAfter) return kJoinAgain;
     wait = std::min(wait * 2, std::chrono::milliseconds(1000));
   }
   if (!reply) {
-    std::cerr << "vfctl: no reply to " << who << " within " << timeout_s << " s (sent " << sent << (sent == 1 ? " time" : " times") << " to "
-              << matched() << " matched readers)\n";
+    std::cerr << "vfctl: no reply to " << who << " within " << timeout_s << " s (sent " << sent
+              << (sent == 1 ? " time" : " times") << " to " << matched() << " matched readers)\n";
     return kExitFailure;
   }
   (reply->ok() ? std::cout : std::cerr) << reply->responder() << ": " << reply->message() << "\n";
   return reply->ok() ? kExitOk : kExitFailure;
 }
 
-// Runs `attempt(participant, deadline, join_again)` on the console's participant, and,
-// secured, on a new one each time it answers kJoinAgain (up to kJoins participants).
-template <class Attempt>
-int with_rejoin(Console& console, const std::string& service, double timeout_s, Attempt attempt) {
-  const auto deadline =
-      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+Clock::time_point deadline_in(double seconds) {
+  return Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+}
+
+}  // namespace
+
+int with_rejoin(Console& console, const std::string& missing,
+                const std::function<int(dds::Participant&, bool may_rejoin)>& attempt) {
   for (int join = 1;; ++join) {
-    const bool join_again = console.secure() && !service.empty() && join < kJoins;
-    const int rc = attempt(console.participant(), deadline, join_again);
+    const int rc = attempt(console.participant(), console.secure() && join < kJoins);
     if (rc != kJoinAgain) return rc;
-    std::cerr << "vfctl: " << service << " not heard " << kHeardWithin.count()
+    std::cerr << "vfctl: " << missing << " " << kRejoinAfter.count()
               << " s after joining; joining the domain again (DDS Security handshakes of Fast DDS 2.9 can stall,"
                  " docs/security.md)\n";
     console.rejoin();
   }
 }
-
-}  // namespace
 
 int send_command(Console& console, msg::SessionCommand cmd, double timeout_s) {
   cmd.stamp_ns(wall_clock_ns());
@@ -176,11 +170,12 @@ int send_command(Console& console, msg::SessionCommand cmd, double timeout_s) {
   const std::string service = cmd.target().to_string();
   const std::string who = "command " + dds::command_kind_name(cmd.kind()) + " for " +
                           (service.empty() ? std::string("any service") : service);
-  return with_rejoin(console, service, timeout_s, [&](dds::Participant& participant, Clock::time_point deadline, bool join_again) {
+  const auto deadline = deadline_in(timeout_s);
+  return with_rejoin(console, service + " not heard", [&](dds::Participant& participant, bool may_rejoin) {
     dds::Writer<msg::SessionCommand> writer(participant);
     return await_reply(
         participant, cmd.command_id(), [&] { return writer.write(cmd); }, [&] { return writer.matched_readers(); },
-        who, timeout_s, deadline, service, join_again);
+        who, timeout_s, deadline, service, may_rejoin && !service.empty());
   });
 }
 
@@ -188,14 +183,13 @@ int send_parameters(Console& console, msg::FixtureParameters set, double timeout
   if (set.request_id() == 0) set.request_id(new_request_id());
   if (set.requester().size() == 0) set.requester("vfctl");
   const std::string who = "parameter set revision " + std::to_string(set.revision());
-  return with_rejoin(console, "fixture-controller", timeout_s,
-                     [&](dds::Participant& participant, Clock::time_point deadline, bool join_again) {
-                       dds::Writer<msg::FixtureParameters> writer(participant);
-                       return await_reply(
-                           participant, set.request_id(), [&] { return writer.write(set); },
-                           [&] { return writer.matched_readers(); }, who, timeout_s, deadline, "fixture-controller",
-                           join_again);
-                     });
+  const auto deadline = deadline_in(timeout_s);
+  return with_rejoin(console, "fixture-controller not heard", [&](dds::Participant& participant, bool may_rejoin) {
+    dds::Writer<msg::FixtureParameters> writer(participant);
+    return await_reply(
+        participant, set.request_id(), [&] { return writer.write(set); }, [&] { return writer.matched_readers(); },
+        who, timeout_s, deadline, "fixture-controller", may_rejoin);
+  });
 }
 
 }  // namespace avf::vfctl

@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <chrono>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -95,5 +96,17 @@ int send_command(Console& console, msg::SessionCommand cmd, double timeout_s = 1
 int send_parameters(Console& console, msg::FixtureParameters set, double timeout_s = 10.0);
 // A correlation id for a command or request: the time, with the pid in the top bits.
 std::uint64_t new_request_id();
+
+// A secured console can sit on the losing side of a Fast DDS 2.9 handshake that stalled
+// (docs/security.md): joined, and never hearing the service it waits for. An attempt
+// returns kJoinAgain when, allowed to (`may_rejoin`), it saw no sign of that service
+// kRejoinAfter after joining; with_rejoin then leaves the domain and runs it again on a
+// new participant, kJoins participants at most, saying "vfctl: <missing> 3 s after
+// joining; joining the domain again" first. Unsecured, `may_rejoin` is always false.
+inline constexpr int kJoinAgain = -1;
+inline constexpr int kJoins = 3;
+inline constexpr std::chrono::seconds kRejoinAfter{3};
+int with_rejoin(Console& console, const std::string& missing,
+                const std::function<int(dds::Participant&, bool may_rejoin)>& attempt);
 
 }  // namespace avf::vfctl

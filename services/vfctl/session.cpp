@@ -64,14 +64,11 @@ int run_trial_wait(Console& console, const TrialWaitOptions& o) {
   // The latched state arrives within discovery; without one nobody runs trials.
   constexpr double kNoStateS = 10.0;
   const auto no_state = start + std::chrono::duration<double>(std::min(kNoStateS, o.timeout_s));
-  // Secured, a participant that has no state 3 s after joining may be one whose DDS
-  // Security handshake with experiment-logger stalled (docs/security.md): it joins again,
-  // at most twice.
-  const std::chrono::duration<double> kRejoinAfter{3.0};
-  constexpr int kJoinAgain = -1;
   auto next_line = start + std::chrono::duration<double>(o.progress_s);
+  // One participant's wait; secured, without a state kRejoinAfter after joining it asks
+  // to join again (with_rejoin, console.hpp).
   auto wait_on = [&](dds::Participant& participant, bool may_rejoin) -> int {
-    const auto joined = Clock::now();
+    const decltype(deadline) rejoin_at = Clock::now() + kRejoinAfter;
     std::mutex m;
     std::condition_variable cv;
     std::optional<bool> active;  // of the newest SessionState
@@ -91,7 +88,7 @@ int run_trial_wait(Console& console, const TrialWaitOptions& o) {
     std::unique_lock lock(m);
     for (;;) {
       auto until = active.has_value() ? deadline : no_state;
-      if (!active.has_value() && may_rejoin) until = std::min(until, joined + kRejoinAfter);
+      if (!active.has_value() && may_rejoin) until = std::min(until, rejoin_at);
       if (o.progress_s > 0) until = std::min(until, next_line);
       cv.wait_until(lock, until, [&] { return active.has_value() && !*active; });
       if (active.has_value() && !*active) return kExitOk;
@@ -105,7 +102,7 @@ int run_trial_wait(Console& console, const TrialWaitOptions& o) {
         std::cerr << "vfctl trial wait: the trial still runs after " << o.timeout_s << " s\n";
         return kExitFailure;
       }
-      if (!active.has_value() && may_rejoin && now >= joined + kRejoinAfter) return kJoinAgain;
+      if (!active.has_value() && may_rejoin && now >= rejoin_at) return kJoinAgain;
       if (o.progress_s > 0 && now >= next_line) {
         const double elapsed = std::chrono::duration<double>(now - start).count();
         const std::string line = progress_line(last, elapsed);
@@ -114,13 +111,7 @@ int run_trial_wait(Console& console, const TrialWaitOptions& o) {
       }
     }
   };
-  for (int join = 1;; ++join) {
-    const int rc = wait_on(console.participant(), console.secure() && join < 3);
-    if (rc != kJoinAgain) return rc;
-    std::cerr << "vfctl trial wait: no SessionState 3 s after joining; joining the domain again (DDS Security"
-                 " handshakes of Fast DDS 2.9 can stall, docs/security.md)\n";
-    console.rejoin();
-  }
+  return with_rejoin(console, "trial wait: no SessionState", wait_on);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "avf/dds/ports.hpp"
 
+#include <fastdds/rtps/common/PortParameters.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -12,9 +13,16 @@
 
 namespace avf::dds {
 
+namespace {
+// Fast DDS's defaults, the mapping every participant of ours uses (configs/qos sets none).
+const eprosima::fastrtps::rtps::PortParameters kPorts;
+int domain_base(int domain_id) { return static_cast<int>(kPorts.portBase + kPorts.domainIDGain * domain_id); }
+}  // namespace
+
 DomainPorts domain_ports(int domain_id, int participants) {
-  const int base = 7400 + 250 * domain_id;
-  return {base, base + 10, base + 11 + 2 * (participants - 1)};
+  const int base = domain_base(domain_id);
+  return {base + static_cast<int>(kPorts.offsetd0), base + static_cast<int>(kPorts.offsetd1),
+          base + static_cast<int>(kPorts.offsetd3 + kPorts.participantIDGain * (participants - 1))};
 }
 
 std::string udp_port_unshareable(int port) {
@@ -65,7 +73,9 @@ std::string ephemeral_port_warning(int domain_id, const DomainPorts& ports, cons
   consider(ports.discovery);
   for (int p = ports.first; p <= ports.last; ++p) consider(p);
   if (exposed.empty()) return {};
-  const int top_domain = (lo - 1 - 7400 - (ports.last - ports.discovery)) / 250;  // its last port below lo
+  // The highest domain whose ports, spread as these are, all lie below the range.
+  const int top_domain = (lo - 1 - domain_base(0) - (ports.last - domain_base(domain_id))) /
+                         static_cast<int>(kPorts.domainIDGain);
   std::ostringstream out;
   out << "DDS domain " << domain_id << " uses UDP ports " << ports.discovery << " and " << ports.first << "-"
       << ports.last << ", " << exposed.size() << " of them inside this host's ephemeral range " << lo << "-" << hi

@@ -21,7 +21,8 @@ struct DomainPorts {
   int first = 0;
   int last = 0;
 };
-// Fast DDS's default port mapping (PB 7400, DG 250, PG 2, d0 0, d1 10, d3 11).
+// Fast DDS's default port mapping (its PortParameters: PB 7400, DG 250, PG 2, d0 0,
+// d1 10, d3 11), the one Participant's discovery-port check reads from the QoS too.
 DomainPorts domain_ports(int domain_id, int participants = 16);
 
 // Empty when a socket sharing the address (SO_REUSEADDR, as Fast DDS's) can bind UDP
